@@ -1,0 +1,34 @@
+# Every target creates .venv and installs what it needs when missing, so each
+# one works as the very first command on a fresh machine.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: install test lint typecheck unit serve clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+lint: $(STAMP)
+	$(BIN)/ruff check study server tests
+	$(BIN)/ruff format --check study server tests
+
+typecheck: $(STAMP)
+	$(BIN)/mypy
+
+unit: $(STAMP)
+	$(BIN)/pytest
+
+test: lint typecheck unit
+
+serve: $(STAMP)
+	@echo "The study server arrives with its issue; meanwhile: $(BIN)/icpl --help"
+
+clean:
+	rm -rf $(VENV) .mypy_cache .pytest_cache .ruff_cache

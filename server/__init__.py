@@ -1,0 +1,1 @@
+"""The study server (see the study-server issue); empty until it lands."""

@@ -1,0 +1,1 @@
+"""Domains: functions that build ICPL games from plain parameters."""

@@ -1,0 +1,54 @@
+"""Value-based planning over joint actions (Eq. 5, Algorithms 2 and 5) and the optimum.
+
+Every planner here is finite-horizon backward induction over the round's ``horizon``: a round is
+cut after ``horizon`` steps, so the exact values are time-indexed. ``Q[t, s, a_r, a_h]`` is the
+value of the joint action ``(a_r, a_h)`` in ``s`` when ``t`` steps of the round have been taken
+(``horizon - t`` remain, this one included); ``V[t, s]`` is its maximum over available joint
+actions, and ``V[horizon, s] = 0``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from study.game import FloatArray, ICPLGame
+
+
+def backward_induction(game: ICPLGame, expected_reward: FloatArray, *, gamma: float) -> FloatArray:
+    """Solve ``Q(s, a_r, a_h) = r(s, a_r, a_h) + γ Σ_s' T(s'|s, a_r, a_h) V(s')`` (Eq. 5).
+
+    Args:
+        game: the game whose transition and availability are used.
+        expected_reward: ``r[s, a_r, a_h]``, the reward expected over ``s'`` for each joint action.
+        gamma: the discount ``γ``.
+
+    Returns:
+        ``Q[t, s, a_r, a_h]`` for ``t = 0 .. horizon - 1``; unavailable joint actions are ``-inf``.
+    """
+    shape = game.available_joint.shape
+    if expected_reward.shape != shape:
+        raise ValueError(f"expected_reward must have shape {shape}, got {expected_reward.shape}")
+    H = game.horizon
+    Q = np.empty((H, *shape))
+    V = np.zeros(game.n_states)
+    for t in range(H - 1, -1, -1):
+        Q[t] = expected_reward + gamma * (game.T @ V)
+        Q[t][~game.available_joint] = -np.inf
+        V = Q[t].max(axis=(1, 2))
+    return Q
+
+
+def belief_expected_reward(game: ICPLGame, belief: FloatArray) -> FloatArray:
+    """``Σ_θ b(θ) Σ_s' T R_θ`` as ``[s, a_r, a_h]``: the reward Eq. 5 plans with."""
+    return np.asarray(game.expected_known_reward + np.tensordot(belief, game.expected_human_reward, axes=1))
+
+
+def optimal_return(game: ICPLGame, theta: int) -> float:
+    """The full-information optimum of one round: the best undiscounted composite return.
+
+    This is the denominator of "% of optimal" (section 5): joint actions chosen with the true
+    ``θ^h`` known, from the initial state, over at most ``horizon`` steps.
+    """
+    reward = game.expected_composite_reward[theta]
+    Q = backward_induction(game, reward, gamma=1.0)
+    return float(Q[0, game.initial_state].max())

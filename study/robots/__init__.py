@@ -1,0 +1,1 @@
+"""Robot partners. Every robot implements ``study.robots.base.Robot``."""

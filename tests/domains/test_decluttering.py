@@ -1,0 +1,140 @@
+import dataclasses
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given
+
+from study.domains.decluttering import (
+    PAPER_TYPES,
+    PRESETS,
+    DeclutterConfig,
+    ObjectType,
+    declutter_game,
+    distinct_permutations,
+    get_preset,
+    sample_configuration,
+    step_outcome,
+)
+from study.planning import optimal_return
+from tests.strategies import declutter_cases
+
+HEAVY = ObjectType("heavy", heavy=True, fragile=False)
+LIGHT = ObjectType("light", heavy=False, fragile=True)
+
+
+def test_heavy_object_moves_only_when_both_choose_it():
+    types = (HEAVY, LIGHT)
+    assert step_outcome((1, 1), 0, 0, types, "human") == ((0, 1), 0, 0)
+    assert step_outcome((1, 1), 0, 2, types, "human") == ((1, 1), None, None)
+    assert step_outcome((1, 1), 2, 0, types, "robot") == ((1, 1), None, None)
+    assert step_outcome((1, 1), 0, 1, types, "human") == ((1, 0), None, 1)
+
+
+@pytest.mark.parametrize("contested", ["human", "robot"])
+def test_contested_last_light_object_goes_to_the_named_agent(contested):
+    types = (LIGHT,)
+    left, robot_removed, human_removed = step_outcome((1,), 0, 0, types, contested)
+    assert left == (0,)
+    assert (robot_removed, human_removed) == ((None, 0) if contested == "human" else (0, None))
+    assert step_outcome((2,), 0, 0, types, contested) == ((0,), 0, 0)
+
+
+def test_individual_rewards_follow_the_contested_rule_in_the_arrays():
+    config = DeclutterConfig((5.0,), (3.0,), (1,), ((5.0,),))
+    for contested, robot_gets, human_gets in (("human", 0.0, 5.0), ("robot", 3.0, 0.0)):
+        preset = dataclasses.replace(PRESETS["paper"], contested=contested)
+        game = declutter_game(config, preset=preset, types=(LIGHT,))
+        s, end = game.initial_state, int(np.flatnonzero(game.terminal)[0])
+        assert game.R_robot[s, 0, 0, end] == robot_gets
+        assert game.R_human[0, s, 0, 0, end] == human_gets
+        assert game.R_task[s, 0, 0, end] == preset.per_object + preset.step_cost
+
+
+def test_unavailable_actions_are_the_types_that_are_gone():
+    config = DeclutterConfig(
+        (1.0, 2.0, 3.0), (3.0, 2.0, 1.0), (1, 0, 2), distinct_permutations((1.0, 2.0, 3.0))
+    )
+    game = declutter_game(config, preset=PRESETS["paper"])
+    s = game.initial_state
+    assert game.available_robot[s].tolist() == [True, False, True, True]
+    assert game.available_human[s].tolist() == [True, False, True, True]
+    end = int(np.flatnonzero(game.terminal)[0])
+    assert game.available_robot[end].tolist() == [False, False, False, True]
+
+
+def test_sampler_follows_section_5(rng):
+    for name, preset in PRESETS.items():
+        for _ in range(50):
+            config = sample_configuration(rng, preset, (1, 2, 1))
+            assert sorted(config.robot_values) == sorted(config.human_values)
+            assert config.human_values in config.hypotheses
+            assert len(set(config.hypotheses)) == len(config.hypotheses)
+            assert all(sorted(h) == sorted(config.human_values) for h in config.hypotheses)
+            low, high = preset.value_low, preset.value_high
+            assert all(low <= v < high for v in config.human_values), name
+            if preset.integer_values:
+                assert all(v == int(v) for v in config.human_values)
+    continuous = sample_configuration(rng, PRESETS["paper"])
+    assert len(continuous.hypotheses) == 6
+
+
+def test_sampler_is_reproducible_from_its_rng():
+    a = sample_configuration(np.random.default_rng(7), PRESETS["paper"])
+    b = sample_configuration(np.random.default_rng(7), PRESETS["paper"])
+    assert a == b
+
+
+def test_invalid_parameters_raise_value_errors():
+    config = sample_configuration(np.random.default_rng(0), PRESETS["paper"])
+    with pytest.raises(ValueError, match="unknown preset 'nope'"):
+        get_preset("nope")
+    with pytest.raises(ValueError, match="counts must be non-negative"):
+        declutter_game(dataclasses.replace(config, counts=(1, -1, 1)), preset=PRESETS["paper"])
+    with pytest.raises(ValueError, match="counts has 2 entries for 3 object types"):
+        declutter_game(dataclasses.replace(config, counts=(1, 1)), preset=PRESETS["paper"])
+    with pytest.raises(ValueError, match="true values must be one of the hypotheses"):
+        declutter_game(dataclasses.replace(config, hypotheses=((0.0, 0.0, 0.0),)), preset=PRESETS["paper"])
+    with pytest.raises(ValueError, match="contested must be one of"):
+        declutter_game(config, preset=dataclasses.replace(PRESETS["paper"], contested="nobody"))
+
+
+def _brute_force_optimum(config, types, preset) -> float:
+    """Best undiscounted composite return over every joint action sequence, from the rules."""
+    n_types = len(types)
+    theta = config.human_values
+    best = -np.inf
+
+    def walk(counts, steps_left, total):
+        nonlocal best
+        if sum(counts) == 0 or steps_left == 0:
+            best = max(best, total)
+            return
+        options = [a for a in range(n_types) if counts[a] > 0] + [n_types]
+        for a_r, a_h in itertools.product(options, repeat=2):
+            left, robot_removed, human_removed = step_outcome(counts, a_r, a_h, types, preset.contested)
+            reward = preset.per_object * (sum(counts) - sum(left)) + preset.step_cost
+            reward += config.robot_values[robot_removed] if robot_removed is not None else 0.0
+            reward += theta[human_removed] if human_removed is not None else 0.0
+            walk(left, steps_left - 1, total + reward)
+
+    walk(config.counts, preset.horizon, 0.0)
+    return best
+
+
+@given(declutter_cases(max_types=3, max_count=2, horizon=3))
+def test_optimum_equals_brute_force_enumeration(case):
+    game, config, types, preset = case
+    expected = _brute_force_optimum(config, types, preset)
+    assert optimal_return(game, config.true_hypothesis) == pytest.approx(expected, abs=1e-9)
+
+
+def test_optimum_on_the_paper_types_by_hand():
+    # Human values 9/5/2 and robot values 2/9/5 for heavy-fragile, heavy-non-fragile, light-fragile.
+    # Each heavy lift takes both arms for a step: 2 + 9 + 2 = 13 and 2 + 5 + 9 = 16; the light object
+    # is worth more to the robot (2 + 5 = 7) and needs a third step. Three steps cost 3: 33 in all.
+    config = DeclutterConfig(
+        (9.0, 5.0, 2.0), (2.0, 9.0, 5.0), (1, 1, 1), distinct_permutations((9.0, 5.0, 2.0))
+    )
+    game = declutter_game(config, preset=PRESETS["paper"], types=PAPER_TYPES)
+    assert optimal_return(game, config.true_hypothesis) == pytest.approx(33.0)

@@ -1,0 +1,200 @@
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from study.domains.decluttering import PRESETS, declutter_game, dishwasher_game, sample_configuration
+from study.humans import optimistic_human
+from study.interaction import interact
+from study.planning import backward_induction, belief_expected_reward, optimal_return
+from study.robots.base import Decision, RoundClock, Step
+from study.robots.bayesian import baisl, bal
+from tests.strategies import declutter_cases
+
+CUP, BOWL, NOOP = 0, 1, 2
+
+
+def test_figure_6_bal_reaches_for_the_cup_and_baisl_lets_the_human_choose():
+    game = dishwasher_game()
+    s0 = game.initial_state
+    bal_robot, baisl_robot = bal(game), baisl(game)
+    bal_first = bal_robot.decide(bal_robot.start_round(bal_robot.initial_state()), s0)
+    baisl_first = baisl_robot.decide(baisl_robot.start_round(baisl_robot.initial_state()), s0)
+    assert bal_first.action == CUP
+    assert baisl_first.action != CUP
+    # Taking the cup leaves only bowls: nothing to learn. A bowl or waiting leaves the human the
+    # informative choice between cup and bowl; waiting also keeps the robot off the cup.
+    assert baisl_first.information_gain[CUP] == pytest.approx(0.0)
+    assert baisl_first.information_gain[BOWL] > 0 and baisl_first.information_gain[NOOP] > 0
+    assert baisl_first.alpha == 1.0
+    assert baisl_first.action == NOOP
+
+    human = optimistic_human(game, 0)
+    bal_result = interact(game, 0, bal_robot, human, rounds=1, rng=np.random.default_rng(0))
+    baisl_result = interact(game, 0, baisl_robot, human, rounds=1, rng=np.random.default_rng(0))
+    # The human reveals its preference by taking the cup the robot left it ...
+    assert baisl_result.rounds[0].steps[0].step.human_action == CUP
+    assert baisl_result.rounds[0].steps[1].decision.belief[0] > 0.5
+    # ... and the team gains exactly (10 + 4) - (7 + 4): the cup goes to the one who values it more.
+    assert baisl_result.returns[0] - bal_result.returns[0] == pytest.approx(3.0)
+    assert baisl_result.returns[0] == pytest.approx(optimal_return(game, 0))
+
+
+def _play_rounds(robot, game, rng, n_rounds=2):
+    """Drive a robot with random human actions; return its final state and (step, decision) per round."""
+    state = robot.initial_state()
+    rounds = []
+    for _ in range(n_rounds):
+        state = robot.start_round(state)
+        s, played = game.initial_state, []
+        for _ in range(game.horizon):
+            if game.terminal[s]:
+                break
+            decision = robot.decide(state, s)
+            a_h = int(rng.choice(np.flatnonzero(game.available_human[s])))
+            step = Step(s, decision.action, a_h, int(np.argmax(game.T[s, decision.action, a_h])))
+            played.append((step, decision))
+            state = robot.observe(state, step)
+            s = step.next_state
+        rounds.append(played)
+    return state, rounds
+
+
+@given(declutter_cases(), st.integers(0, 2**31 - 1), st.sampled_from([bal, baisl]))
+def test_replaying_the_observed_steps_rebuilds_the_state_and_the_decisions(case, seed, make):
+    game, *_ = case
+    final, rounds = _play_rounds(make(game, seed=seed), game, np.random.default_rng(seed))
+    again = make(game, seed=seed)
+    state = again.initial_state()
+    for played in rounds:
+        state = again.start_round(state)
+        for step, decision in played:
+            replayed = again.decide(state, step.state)
+            assert replayed.action == decision.action
+            assert np.array_equal(replayed.scores, decision.scores)
+            state = again.observe(state, step)
+    assert np.array_equal(state.log_belief, final.log_belief)
+    assert state.clock == final.clock
+
+
+def test_decision_explains_itself():
+    game = dishwasher_game()
+    robot = baisl(game)
+    decision = robot.decide(robot.start_round(robot.initial_state()), game.initial_state)
+    assert isinstance(decision, Decision)
+    assert decision.belief.sum() == pytest.approx(1.0)
+    assert decision.predicted_human.sum() == pytest.approx(1.0)
+    assert decision.scores.shape == (game.n_robot_actions,)
+    assert decision.information_gain.shape == (game.n_robot_actions,)
+
+
+def test_decide_needs_a_started_round_within_the_horizon():
+    game = dishwasher_game()
+    robot = bal(game)
+    with pytest.raises(ValueError, match="start_round"):
+        robot.decide(robot.initial_state(), game.initial_state)
+    late = dataclasses.replace(robot.start_round(robot.initial_state()), clock=RoundClock(0, game.horizon))
+    with pytest.raises(ValueError, match="past the round's horizon"):
+        robot.decide(late, game.initial_state)
+    with pytest.raises(ValueError, match="state 99"):
+        robot.decide(robot.start_round(robot.initial_state()), 99)
+
+
+def test_invalid_learner_parameters():
+    game = dishwasher_game()
+    with pytest.raises(ValueError, match="info_gain_weight"):
+        baisl(game, info_gain_weight=0.0)
+    with pytest.raises(ValueError, match="learning_starts_round"):
+        bal(game, learning_starts_round=-1)
+
+
+def test_no_learning_before_learning_starts_round():
+    game = dishwasher_game()
+    robot = bal(game, learning_starts_round=1)
+    state = robot.start_round(robot.initial_state())
+    state = robot.observe(state, Step(game.initial_state, NOOP, CUP, game.initial_state))
+    assert np.allclose(state.belief, 0.5)
+    state = robot.observe(robot.start_round(state), Step(game.initial_state, NOOP, CUP, game.initial_state))
+    assert state.belief[0] > 0.5
+
+
+def test_single_hypothesis_has_no_information_to_seek():
+    config = sample_configuration(np.random.default_rng(3), PRESETS["paper"])
+    config = dataclasses.replace(config, hypotheses=(config.human_values,))
+    game = declutter_game(config, preset=PRESETS["paper"])
+    seeker, learner = baisl(game), bal(game)
+    state = seeker.start_round(seeker.initial_state())
+    decision = seeker.decide(state, game.initial_state)
+    assert np.all(decision.information_gain == 0.0)
+    assert np.array_equal(decision.scores, learner.decide(state, game.initial_state).scores)
+
+
+class _JointPlanAgent:
+    """A test double that plays its half of one fixed optimal joint plan under the true θ."""
+
+    def __init__(self, game, theta, side):
+        self.game, self.side, self.name = game, side, f"plan-{side}"
+        self.Q = backward_induction(game, game.expected_composite_reward[theta], gamma=1.0)
+
+    def initial_state(self):
+        return RoundClock()
+
+    def start_round(self, state):
+        return state.next_round()
+
+    def observe(self, state, step):
+        return state.next_step()
+
+    def _joint(self, state, s):
+        return np.unravel_index(int(np.argmax(self.Q[state.step_index, s])), self.Q.shape[2:])
+
+    def decide(self, state, s):
+        a_r, _ = self._joint(state, s)
+        return Decision(action=int(a_r), scores=self.Q[state.step_index, s].max(axis=1))
+
+    def policy(self, state, s):
+        p = np.zeros(self.game.n_human_actions)
+        p[self._joint(state, s)[1]] = 1.0
+        return p
+
+
+@given(declutter_cases())
+def test_a_team_that_knows_theta_reaches_the_optimum(case):
+    game, config, *_ = case
+    theta = config.true_hypothesis
+    if game.terminal[game.initial_state]:
+        return
+    result = interact(
+        game,
+        theta,
+        _JointPlanAgent(game, theta, "robot"),
+        _JointPlanAgent(game, theta, "human"),
+        rounds=2,
+        rng=np.random.default_rng(0),
+    )
+    assert np.allclose(result.returns, result.optimum)
+    # Planning under a belief concentrated on the truth is planning with the truth.
+    belief = np.eye(game.n_hypotheses)[theta]
+    assert np.allclose(belief_expected_reward(game, belief), game.expected_composite_reward[theta])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset_name", ["paper", "authors-code"])
+@pytest.mark.parametrize("make", [bal, baisl], ids=["BaL", "BaISL"])
+def test_learners_reach_95_percent_of_optimal_by_round_6_with_a_rational_optimistic_human(preset_name, make):
+    preset = PRESETS[preset_name]
+    final_round = []
+    for i in range(20):
+        config = sample_configuration(np.random.default_rng(i), preset)
+        game = declutter_game(config, preset=preset)
+        theta = config.true_hypothesis
+        kwargs = {"beta": preset.robot_beta, "learning_starts_round": preset.learning_starts_round, "seed": i}
+        if make is baisl:
+            kwargs["info_gain_weight"] = preset.info_gain_weight
+        robot = make(game, **kwargs)
+        human = optimistic_human(game, theta, may_noop=preset.humans_may_noop)
+        result = interact(game, theta, robot, human, rounds=6, rng=np.random.default_rng(10_000 + i))
+        final_round.append(result.fractions[-1])
+    assert np.mean(final_round) >= 0.95

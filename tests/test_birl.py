@@ -1,0 +1,100 @@
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from study.birl import best_case_reward, entropy, potentials, predicted_policy, update_log_belief
+from study.domains.decluttering import dishwasher_game
+from study.humans import optimistic_human
+from study.interaction import interact
+from study.robots.bayesian import baisl, bal
+from tests.strategies import declutter_cases
+
+
+def test_best_case_reward_puts_the_robot_action_inside_t_and_r():
+    game = dishwasher_game()
+    r_bc = best_case_reward(game)
+    s = game.initial_state
+    cup, bowl, noop = 0, 1, 2
+    # Under (cup 10, bowl 4): the human's cup with the robot's bowl is 11 + 5; the human's bowl with
+    # the robot's cup is 5 + 8; waiting while the robot takes the cup is 8.
+    assert r_bc[0, s].tolist() == [16.0, 13.0, 8.0]
+    assert r_bc[1, s].tolist() == [10.0, 19.0, 8.0]
+    assert potentials(game, 0.9)[:, s, cup].tolist() == [0.9, pytest.approx(0.1)]
+    assert potentials(game, 0.9)[:, s, bowl].tolist() == [pytest.approx(0.1), 0.9]
+    assert potentials(game, 0.9)[:, s, noop].tolist() == [pytest.approx(0.1), pytest.approx(0.1)]
+
+
+@pytest.mark.parametrize("lam", [0.5, 0.4, 1.01, -1.0])
+def test_lambda_outside_half_open_interval_is_rejected(lam):
+    game = dishwasher_game()
+    with pytest.raises(ValueError, match=r"lambda must lie in \(0.5, 1\]"):
+        potentials(game, lam)
+    with pytest.raises(ValueError, match="lambda"):
+        bal(game, lam=lam)
+
+
+@pytest.mark.parametrize("beta", [0.0, -1.0, float("inf"), float("nan")])
+def test_robot_beta_must_be_positive_and_finite(beta):
+    with pytest.raises(ValueError, match="beta must be positive and finite"):
+        bal(dishwasher_game(), beta=beta)
+
+
+def test_update_is_bayes_rule_with_the_thresholded_potential():
+    log_b = np.log(np.array([0.2, 0.3, 0.5]))
+    potential = np.array([0.9, 0.1, 0.9])
+    posterior = np.exp(update_log_belief(log_b, potential, beta=2.0))
+    expected = np.array([0.2, 0.3, 0.5]) * np.exp(2.0 * potential)
+    assert np.allclose(posterior, expected / expected.sum())
+
+
+@given(declutter_cases(), st.integers(0, 2**32 - 1), st.floats(0.1, 20.0))
+def test_beliefs_stay_normalised_and_positive(case, seed, beta):
+    game, *_ = case
+    rng = np.random.default_rng(seed)
+    potential = potentials(game, 0.9)
+    log_b = np.full(game.n_hypotheses, -np.log(game.n_hypotheses))
+    for _ in range(30):
+        s = int(rng.integers(game.n_states))
+        a_h = int(rng.choice(np.flatnonzero(game.available_human[s])))
+        log_b = update_log_belief(log_b, potential[:, s, a_h], beta)
+        assert np.all(np.isfinite(log_b))
+        assert np.exp(log_b).sum() == pytest.approx(1.0)
+    policy = predicted_policy(potential, game.available_human[None], beta)
+    assert np.allclose(policy.sum(axis=-1), 1.0)
+    assert np.all(policy[:, ~game.available_human] == 0.0)
+
+
+@given(declutter_cases(max_count=2), st.integers(0, 2**32 - 1), st.sampled_from(["bal", "baisl"]))
+def test_belief_mass_moves_onto_hypotheses_consistent_with_a_rational_optimistic_human(
+    case, seed, robot_name
+):
+    game, config, _, preset = case
+    theta = config.true_hypothesis
+    make = bal if robot_name == "bal" else baisl
+    robot = make(game, beta=preset.robot_beta)
+    human = optimistic_human(game, theta, may_noop=preset.humans_may_noop)
+    result = interact(game, theta, robot, human, rounds=3, rng=np.random.default_rng(seed))
+    potential = robot.potential
+    consistent = np.ones(game.n_hypotheses, dtype=bool)
+    log_b = robot.initial_state().log_belief
+    for round_result in result.rounds:
+        for record in round_result.steps:
+            step = record.step
+            assert np.allclose(record.decision.belief, np.exp(log_b))
+            # The true hypothesis rates every action of this human as a best action ...
+            assert potential[theta, step.state, step.human_action] == robot.lam
+            consistent &= potential[:, step.state, step.human_action] == robot.lam
+            before = float(np.exp(log_b)[consistent].sum())
+            log_b = update_log_belief(log_b, potential[:, step.state, step.human_action], robot.beta)
+            # ... so every update moves mass onto the hypotheses consistent with all seen so far,
+            # and the truth always holds the largest belief.
+            assert np.exp(log_b)[consistent].sum() >= before - 1e-12
+            assert np.exp(log_b)[theta] >= np.exp(log_b).max() - 1e-12
+    assert consistent[theta]
+
+
+def test_entropy_is_normalised_and_zero_for_a_single_hypothesis():
+    assert entropy(np.log(np.full(6, 1 / 6))) == pytest.approx(1.0)
+    assert entropy(np.array([0.0])) == 0.0
+    assert entropy(np.log(np.array([1.0, 1e-300]))) == pytest.approx(0.0, abs=1e-12)
