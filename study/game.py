@@ -53,8 +53,11 @@ class ICPLGame:
     """An ICPL game ``M = <S, {A^r, A^h}, T, {Θ^r, Θ^h, Θ^T}, R, P_0, γ>`` (section 3).
 
     The initial state is a single state (the paper's ``P_0`` is a point mass in every domain
-    it uses); ``gamma`` is the planners' discount. Construction validates every shape and
-    probability and raises ``ValueError`` naming what was wrong.
+    it uses); ``gamma`` is the planners' discount. ``metric_offset`` is added to a round's return
+    and to the optimum before taking "% of optimal", for domains whose optimum can be negative
+    (Team Space Fortress: +100, as the authors' code does); it is 0 for decluttering.
+    Construction validates every shape and probability and raises ``ValueError`` naming what
+    was wrong.
     """
 
     name: str
@@ -75,6 +78,7 @@ class ICPLGame:
     composite_weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
     robot_noop: int | None = None
     human_noop: int | None = None
+    metric_offset: float = 0.0
     metadata: dict[str, object] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -139,6 +143,8 @@ class ICPLGame:
             raise ValueError(f"initial_state {self.initial_state} is not a state index in [0, {S})")
         if self.horizon < 1:
             raise ValueError(f"horizon must be at least 1 step, got {self.horizon}")
+        if not np.isfinite(self.metric_offset):
+            raise ValueError(f"metric_offset must be finite, got {self.metric_offset}")
         if not 0.0 <= self.gamma <= 1.0:
             raise ValueError(f"gamma must lie in [0, 1], got {self.gamma}")
         for side, noop, size in (

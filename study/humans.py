@@ -28,7 +28,10 @@ StateT = TypeVar("StateT")
 class Human(Protocol[StateT]):
     """A simulated human partner."""
 
-    name: str
+    @property
+    def name(self) -> str:
+        """How the human model is labelled in results."""
+        ...
 
     def initial_state(self) -> StateT:
         """The state before the first round."""

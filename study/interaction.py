@@ -41,6 +41,7 @@ class InteractionResult:
 
     rounds: tuple[RoundResult, ...]
     optimum: float
+    metric_offset: float = 0.0
 
     @property
     def returns(self) -> np.ndarray:
@@ -50,17 +51,22 @@ class InteractionResult:
     @property
     def fractions(self) -> np.ndarray:
         """The fraction of optimal of every round."""
-        return np.array([fraction_of_optimal(r.team_return, self.optimum) for r in self.rounds])
+        return np.array(
+            [fraction_of_optimal(r.team_return, self.optimum, offset=self.metric_offset) for r in self.rounds]
+        )
 
 
-def fraction_of_optimal(team_return: float, optimum: float) -> float:
-    """``max(0, R) / R*``: the paper's metric with negative returns counted as 0 (authors' code).
+def fraction_of_optimal(team_return: float, optimum: float, *, offset: float = 0.0) -> float:
+    """``max(0, R + c) / (R* + c)``: the paper's metric, negative returns counted as 0.
 
-    The optimum must be positive for the ratio to mean anything; ``ValueError`` otherwise.
+    ``c`` is the game's ``metric_offset`` (0 for decluttering). The shifted optimum must be
+    positive for the ratio to mean anything; ``ValueError`` otherwise.
     """
-    if not optimum > 0:
-        raise ValueError(f"the optimum must be positive to take a fraction of it, got {optimum}")
-    return max(0.0, team_return) / optimum
+    if not optimum + offset > 0:
+        raise ValueError(
+            f"the optimum (+ offset {offset}) must be positive to take a fraction of it, got {optimum}"
+        )
+    return max(0.0, team_return + offset) / (optimum + offset)
 
 
 def play_round(
@@ -114,4 +120,4 @@ def interact(
             game, theta, robot, robot_state, human, human_state, rng
         )
         results.append(result)
-    return InteractionResult(tuple(results), optimal_return(game, theta))
+    return InteractionResult(tuple(results), optimal_return(game, theta), game.metric_offset)

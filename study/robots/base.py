@@ -71,7 +71,10 @@ StateT = TypeVar("StateT")
 class Robot(Protocol[StateT]):
     """A robot partner in an ICPL game."""
 
-    name: str
+    @property
+    def name(self) -> str:
+        """How the robot is labelled in results."""
+        ...
 
     def initial_state(self) -> StateT:
         """The state before the first round."""

@@ -1,0 +1,49 @@
+"""Robot partners and simulated humans by name: the one mapping the simulations and the server use."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from study.game import ICPLGame
+from study.humans import Human, expected_reward_human, optimistic_human
+from study.robots.base import Robot
+from study.robots.bayesian import baisl, bal
+
+RobotFactory = Callable[..., Robot[Any]]
+HumanFactory = Callable[..., Human[Any]]
+
+ROBOTS: dict[str, RobotFactory] = {
+    "bal": bal,
+    "baisl": baisl,
+}
+"""Robot name -> factory ``(game, *, seed, **parameters) -> Robot``."""
+
+HUMANS: dict[str, HumanFactory] = {
+    "optimistic": optimistic_human,
+    "expected": expected_reward_human,
+}
+"""Human model name -> factory ``(game, theta, *, beta, may_noop) -> Human``."""
+
+
+def make_robot(name: str, game: ICPLGame, *, seed: int = 0, **parameters: Any) -> Robot[Any]:
+    """Build the robot called ``name``; ``ValueError`` for an unknown name or parameter."""
+    try:
+        factory = ROBOTS[name]
+    except KeyError:
+        raise ValueError(f"unknown robot {name!r}; choose one of {sorted(ROBOTS)}") from None
+    try:
+        return factory(game, seed=seed, **parameters)
+    except TypeError as error:
+        raise ValueError(f"bad parameters for robot {name!r}: {error}") from None
+
+
+def make_human(
+    name: str, game: ICPLGame, theta: int, *, beta: float = float("inf"), may_noop: bool = True
+) -> Human[Any]:
+    """Build the simulated human called ``name``; ``ValueError`` for an unknown name."""
+    try:
+        factory = HUMANS[name]
+    except KeyError:
+        raise ValueError(f"unknown human model {name!r}; choose one of {sorted(HUMANS)}") from None
+    return factory(game, theta, beta=beta, may_noop=may_noop)
