@@ -1,23 +1,45 @@
-"""The ``icpl`` command line: one entry point, one subcommand per job."""
+"""The ``icpl`` command line: one entry point, one module per subcommand.
+
+Each module in ``COMMANDS`` provides ``NAME``, ``HELP``, ``add_arguments(parser)`` and
+``run(args) -> int``; ``main`` dispatches to it. A command validates its options before doing
+any work and exits non-zero with a one-line message on bad input.
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
+from types import ModuleType
+
+COMMANDS: tuple[str, ...] = ()
+"""Dotted module names of the subcommands, in the order ``--help`` lists them."""
+
+
+def _load(name: str) -> ModuleType:
+    return importlib.import_module(name)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``icpl`` argument parser with its subcommands."""
-    parser = argparse.ArgumentParser(prog="icpl", description=__doc__)
-    parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    """The ``icpl`` argument parser with every subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="icpl",
+        description="Interactive Contribution Preference Learning: simulations and the study server.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module_name in COMMANDS:
+        module = _load(module_name)
+        command = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
+        module.add_arguments(command)
+        command.set_defaults(run=module.run)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``icpl``; returns the process exit code."""
-    parser = build_parser()
-    parser.parse_args(argv)
-    return 0
+    args = build_parser().parse_args(argv)
+    code: int = args.run(args)
+    return code
 
 
 if __name__ == "__main__":

@@ -56,6 +56,9 @@ class ICPLGame:
     it uses); ``gamma`` is the planners' discount. ``metric_offset`` is added to a round's return
     and to the optimum before taking "% of optimal", for domains whose optimum can be negative
     (Team Space Fortress: +100, as the authors' code does); it is 0 for decluttering.
+    ``reward_features[s, a_r, a_h, s', f]`` (optional, named by ``feature_names``) describes what
+    happened in a step in the domain's own terms (who completed what, the step itself) for
+    learners that fit a reward without knowing its decomposition (MaxEnt IRL).
     Construction validates every shape and probability and raises ``ValueError`` naming what
     was wrong.
     """
@@ -79,6 +82,8 @@ class ICPLGame:
     robot_noop: int | None = None
     human_noop: int | None = None
     metric_offset: float = 0.0
+    reward_features: FloatArray | None = None
+    feature_names: tuple[str, ...] = ()
     metadata: dict[str, object] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -92,6 +97,8 @@ class ICPLGame:
             ("terminal", np.bool_),
         ):
             object.__setattr__(self, name, _frozen(getattr(self, name), dtype))
+        if self.reward_features is not None:
+            object.__setattr__(self, "reward_features", _frozen(self.reward_features, np.float64))
         self._validate()
 
     # -- validation -------------------------------------------------------------------------
@@ -153,6 +160,18 @@ class ICPLGame:
         ):
             if noop is not None and not 0 <= noop < size:
                 raise ValueError(f"{side} {noop} is not an action index in [0, {size})")
+        if self.reward_features is not None:
+            features = self.reward_features
+            if features.ndim != 5 or features.shape[:4] != self.T.shape:
+                raise ValueError(
+                    f"reward_features must have shape {(*self.T.shape, 'F')}, got {features.shape}"
+                )
+            if len(self.feature_names) != features.shape[4]:
+                raise ValueError(
+                    f"feature_names has {len(self.feature_names)} entries for {features.shape[4]} features"
+                )
+            if not np.all(np.isfinite(features)):
+                raise ValueError("reward_features must be finite")
         ends = np.flatnonzero(self.terminal)
         if ends.size:
             if not np.allclose(self.T[ends, :, :, ends], 1.0):

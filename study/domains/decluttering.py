@@ -21,7 +21,9 @@ they all read the same arrays:
 
 Rewards: the task reward pays ``per_object`` for every object removed in the step plus
 ``step_cost`` on every step taken from a non-terminal state; individual rewards pay the agent's
-value for the type it removed. The round ends when the table is empty (terminal) or after
+value for the type it removed. The reward features (for MaxEnt IRL) are, per type, "the robot removed
+one" and "the human removed one", plus "a step was taken"; the composite reward is linear in them.
+The round ends when the table is empty (terminal) or after
 ``horizon`` steps.
 """
 
@@ -240,6 +242,7 @@ def declutter_game(
     R_task = np.zeros_like(T)
     R_robot = np.zeros_like(T)
     human_gain = np.zeros((n_types, n_states, n_actions, n_actions, n_states))
+    features = np.zeros((n_states, n_actions, n_actions, n_states, 2 * n_types + 1))
     terminal = np.array([sum(c) == 0 for c in states])
     available = np.ones((n_states, n_actions), dtype=bool)
     for s, counts in enumerate(states):
@@ -251,10 +254,13 @@ def declutter_game(
             if terminal[s]:
                 continue
             R_task[s, a_r, a_h, s2] = preset.per_object * (sum(counts) - sum(left)) + preset.step_cost
+            features[s, a_r, a_h, s2, -1] = 1.0
             if robot_removed is not None:
                 R_robot[s, a_r, a_h, s2] = config.robot_values[robot_removed]
+                features[s, a_r, a_h, s2, robot_removed] = 1.0
             if human_removed is not None:
                 human_gain[human_removed, s, a_r, a_h, s2] = 1.0
+                features[s, a_r, a_h, s2, n_types + human_removed] = 1.0
     hypotheses: FloatArray = np.array(config.hypotheses, dtype=float)
     R_human = np.einsum("qk,ksabt->qsabt", hypotheses, human_gain)
 
@@ -277,6 +283,12 @@ def declutter_game(
         gamma=preset.gamma,
         robot_noop=n_types,
         human_noop=n_types,
+        reward_features=features,
+        feature_names=(
+            *(f"robot removed {t.name}" for t in types),
+            *(f"human removed {t.name}" for t in types),
+            "step",
+        ),
         metadata={"types": types, "counts": config.counts, "states": tuple(states)},
     )
 

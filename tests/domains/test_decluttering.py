@@ -138,3 +138,24 @@ def test_optimum_on_the_paper_types_by_hand():
     )
     game = declutter_game(config, preset=PRESETS["paper"], types=PAPER_TYPES)
     assert optimal_return(game, config.true_hypothesis) == pytest.approx(33.0)
+
+
+@given(declutter_cases())
+def test_composite_reward_is_linear_in_the_reward_features(case):
+    game, config, types, preset = case
+    theta = config.true_hypothesis
+    weights = np.array(
+        [
+            *(
+                preset.per_object * (0.5 if t.heavy else 1.0) + v
+                for t, v in zip(types, config.robot_values, strict=True)
+            ),
+            *(
+                preset.per_object * (0.5 if t.heavy else 1.0) + v
+                for t, v in zip(types, config.human_values, strict=True)
+            ),
+            preset.step_cost,
+        ]
+    )
+    reachable = game.T > 0
+    assert np.allclose((game.reward_features @ weights)[reachable], game.composite_reward(theta)[reachable])

@@ -1,0 +1,1 @@
+"""Subcommands of the ``icpl`` command line (see ``server/cli.py``)."""
