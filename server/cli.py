@@ -12,7 +12,7 @@ import importlib
 import sys
 from types import ModuleType
 
-COMMANDS: tuple[str, ...] = ()
+COMMANDS: tuple[str, ...] = ("server.commands.simulate",)
 """Dotted module names of the subcommands, in the order ``--help`` lists them."""
 
 

@@ -1,0 +1,150 @@
+"""Write a run's results: ``results.json``, ``results.csv``, ``games.csv`` and ``command.txt``.
+
+``results.csv`` has one row per robot x human x ``β`` x ``λ`` x round with the mean and standard
+error of the fraction of optimal (rounds from 1, ``β`` written ``inf`` or a number, an empty
+``sem`` when there is a single configuration). ``games.csv`` has one row per configuration x robot
+x human x ``β`` x ``λ`` x round with the raw team return, the configuration's optimum and its human
+and robot values per type. ``results.json`` holds the same table with the settings, the command,
+the configurations and the wall time.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import pathlib
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from study.experiments import ConfigurationResult, Settings, SummaryRow, format_beta, get_domain
+
+METRIC = (
+    "fraction of optimal per round = max(0, R + c) / (R* + c): R the round's composite team return, "
+    "R* the full-information optimum of the configuration, c the domain's metric offset "
+    "(0 for decluttering); a negative return counts as 0"
+)
+
+SUMMARY_COLUMNS = ("robot", "human", "beta", "lambda", "round", "mean", "sem", "n")
+GAME_COLUMNS = ("config", "robot", "human", "beta", "lambda", "round", "return", "optimum", "fraction")
+
+
+def _slug(name: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in name)
+
+
+def _beta_value(beta: float) -> str | float:
+    return format_beta(beta) if beta == float("inf") else beta
+
+
+def summary_record(row: SummaryRow) -> dict[str, Any]:
+    """One row of ``results.csv`` / ``results.json``."""
+    return {
+        "robot": row.robot,
+        "human": row.human,
+        "beta": _beta_value(row.beta),
+        "lambda": row.lam,
+        "round": row.round,
+        "mean": row.mean,
+        "sem": row.sem,
+        "n": row.n,
+    }
+
+
+def settings_record(settings: Settings) -> dict[str, Any]:
+    """The settings as JSON values (``β`` as ``inf`` or a number, given configurations as objects)."""
+    record = dataclasses.asdict(settings)
+    record["betas"] = [_beta_value(b) for b in settings.betas]
+    record["given"] = [dataclasses.asdict(c) for c in settings.given]
+    return record
+
+
+def _csv_cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return format_beta(value) if value == float("inf") else repr(value)
+    return str(value)
+
+
+def _write_csv(path: pathlib.Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        writer.writerows([_csv_cell(v) for v in row] for row in rows)
+
+
+def write_results(
+    out: pathlib.Path,
+    *,
+    settings: Settings,
+    results: Sequence[ConfigurationResult],
+    summary: Sequence[SummaryRow],
+    labels: Mapping[str, str],
+    commands: Mapping[str, str],
+    run: Mapping[str, Any],
+) -> list[pathlib.Path]:
+    """Write the tables and the record of the run into ``out``; return the files written.
+
+    ``commands`` holds the command as typed and fully resolved; ``run`` adds facts about the
+    run (workers, wall time, the experiment's claim) to ``results.json``.
+    """
+    type_names = [_slug(t) for t in get_domain(settings.domain).type_names]
+    summary_path = out / "results.csv"
+    _write_csv(summary_path, SUMMARY_COLUMNS, [list(summary_record(r).values()) for r in summary])
+    games_path = out / "games.csv"
+    header = (*GAME_COLUMNS, *(f"human_{t}" for t in type_names), *(f"robot_{t}" for t in type_names))
+    _write_csv(
+        games_path,
+        header,
+        [
+            (
+                *(g.config, g.robot, g.human, g.beta, g.lam, g.round, g.team_return, g.optimum, g.fraction),
+                *result.human_values,
+                *result.robot_values,
+            )
+            for result in results
+            for g in result.rows
+        ],
+    )
+    command_path = out / "command.txt"
+    command_path.write_text("".join(f"# {kind}\n{line}\n" for kind, line in commands.items()))
+    record = {
+        **run,
+        "command": dict(commands),
+        "settings": settings_record(settings),
+        "labels": dict(labels),
+        "metric": METRIC,
+        "summary": [summary_record(r) for r in summary],
+        "configurations": [
+            {
+                "config": result.index,
+                "human_values": list(result.human_values),
+                "robot_values": list(result.robot_values),
+                "optimum": result.rows[0].optimum if result.rows else None,
+            }
+            for result in results
+        ],
+    }
+    json_path = out / "results.json"
+    json_path.write_text(json.dumps(record, indent=2) + "\n")
+    return [json_path, summary_path, games_path, command_path]
+
+
+def final_round_table(settings: Settings, summary: Sequence[SummaryRow], labels: Mapping[str, str]) -> str:
+    """The final round's % of optimal (mean ± standard error), one block per human ``β`` and ``λ``."""
+    final = {(r.robot, r.human, r.beta, r.lam): r for r in summary if r.round == settings.rounds}
+    width = max(len(labels.get(r, r)) for r in settings.robots)
+    lines = []
+    for beta in settings.betas:
+        for lam in settings.lambdas:
+            lines.append(f"round {settings.rounds}, human β = {format_beta(beta)}, λ = {lam:g}: % of optimal")
+            lines.append(" " * width + "".join(f"  {h:>16}" for h in settings.humans))
+            for robot in settings.robots:
+                cells = []
+                for human in settings.humans:
+                    row = final.get((robot, human, beta, lam))
+                    text = "-" if row is None else f"{100 * row.mean:.1f} ± {100 * (row.sem or 0.0):.1f}"
+                    cells.append(f"  {text:>16}")
+                lines.append(f"{labels.get(robot, robot):<{width}}" + "".join(cells))
+    return "\n".join(lines)

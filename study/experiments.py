@@ -1,0 +1,629 @@
+"""The paper's simulated experiments as data, and the pure core that runs them.
+
+An experiment (``EXPERIMENTS``) names a domain, the robots, the simulated human models with their
+``β``, the ``λ`` values, how many random configurations and how many rounds; ``Settings`` is one
+fully resolved run (the reward preset and the robot settings filled in, see ``settings_for``).
+The work splits by configuration: ``configurations`` draws them (configuration ``i`` from its own
+seed, derived from ``(seed, i)``, so it depends neither on how many are drawn nor on which process
+plays it) and ``run_configuration`` plays every robot x human x ``β`` x ``λ`` game of one
+configuration with ``study.interaction.interact``. ``summarize`` turns the games into the mean and
+standard error of the fraction of optimal per robot, human, ``β``, ``λ`` and round.
+
+Random streams, all derived with ``numpy.random.SeedSequence`` from the run's seed: the
+configuration's draw from ``(seed, i)``; the game's stream (the human's choices and the
+transitions) from ``(seed, i, human, β)``, so every robot and every ``λ`` meets the same stream
+(common random numbers); the robot's tie-breaking seed from ``(seed, i, robot)``.
+
+The metric is ``study.interaction.fraction_of_optimal``: ``max(0, R + c) / (R* + c)`` with ``R*``
+the full-information optimum of the configuration and ``c`` the game's ``metric_offset``, so a
+negative return counts as 0.
+"""
+
+from __future__ import annotations
+
+import inspect
+import itertools
+import math
+import zlib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from study.birl import check_beta, check_lambda
+from study.domains.decluttering import (
+    DISHWASHER_CONFIG,
+    DISHWASHER_PRESET,
+    DISHWASHER_TYPES,
+    PAPER_TYPES,
+    PRESETS,
+    DeclutterConfig,
+    Preset,
+    declutter_game,
+    dishwasher_game,
+    distinct_permutations,
+    sample_configuration,
+)
+from study.game import ICPLGame
+from study.interaction import interact
+from study.robots.registry import HUMANS, ROBOTS, make_human, make_robot
+
+INF = float("inf")
+PAPER_LAMBDA = 0.9
+"""``λ`` of Algorithm 1 in every experiment but Figure 7 (section 9.3.3)."""
+
+
+# -- domains ----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Domain:
+    """How an experiment draws, builds and describes the configurations of one task.
+
+    Attributes:
+        name: the domain's name on the command line.
+        presets: the reward presets it accepts; each also carries the default robot settings.
+        default_preset: the preset used when none is named.
+        type_names: the object (or action) types whose values describe a configuration.
+        default_counts: objects per type at the start of a round (decluttering).
+        sample: ``(rng, preset, counts) -> configuration``.
+        build: ``(configuration, preset) -> ICPLGame``.
+        values: ``configuration -> (human values, robot values)`` per type.
+        true_hypothesis: ``configuration -> index of the human's true θ^h``.
+        single_configuration: the domain is one fixed example (Figure 6).
+        accepts_config_file: configurations can be given by ``configuration_from_mapping``.
+    """
+
+    name: str
+    presets: Mapping[str, Preset]
+    default_preset: str
+    type_names: tuple[str, ...]
+    default_counts: tuple[int, ...]
+    sample: Callable[[np.random.Generator, Preset, tuple[int, ...]], Any]
+    build: Callable[[Any, Preset], ICPLGame]
+    values: Callable[[Any], tuple[tuple[float, ...], tuple[float, ...]]]
+    true_hypothesis: Callable[[Any], int]
+    single_configuration: bool = False
+    accepts_config_file: bool = False
+
+
+def _declutter_values(config: DeclutterConfig) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    return config.human_values, config.robot_values
+
+
+def _true_hypothesis(config: DeclutterConfig) -> int:
+    return config.true_hypothesis
+
+
+def _declutter() -> Domain:
+    return Domain(
+        name="declutter",
+        presets=PRESETS,
+        default_preset="paper",
+        type_names=tuple(t.name for t in PAPER_TYPES),
+        default_counts=(1, 1, 1),
+        sample=sample_configuration,
+        build=lambda config, preset: declutter_game(config, preset=preset),
+        values=_declutter_values,
+        true_hypothesis=_true_hypothesis,
+        accepts_config_file=True,
+    )
+
+
+def _dishwasher() -> Domain:
+    return Domain(
+        name="dishwasher",
+        presets={DISHWASHER_PRESET.name: DISHWASHER_PRESET},
+        default_preset=DISHWASHER_PRESET.name,
+        type_names=tuple(t.name for t in DISHWASHER_TYPES),
+        default_counts=DISHWASHER_CONFIG.counts,
+        sample=lambda rng, preset, counts: DISHWASHER_CONFIG,
+        build=lambda config, preset: dishwasher_game(),
+        values=_declutter_values,
+        true_hypothesis=_true_hypothesis,
+        single_configuration=True,
+    )
+
+
+def _space_fortress() -> Domain:
+    raise ValueError("the space-fortress domain is not available yet (study/domains/space_fortress.py)")
+
+
+DOMAINS: dict[str, Callable[[], Domain]] = {
+    "declutter": _declutter,
+    "dishwasher": _dishwasher,
+    "space-fortress": _space_fortress,
+}
+"""Domain name -> a function building its ``Domain`` (imported only when used)."""
+
+
+def get_domain(name: str) -> Domain:
+    """The domain called ``name``; ``ValueError`` for an unknown or unavailable one."""
+    try:
+        loader = DOMAINS[name]
+    except KeyError:
+        raise ValueError(f"unknown domain {name!r}; choose one of {sorted(DOMAINS)}") from None
+    return loader()
+
+
+def configuration_from_mapping(entry: Mapping[str, Any], domain: Domain) -> DeclutterConfig:
+    """One configuration of a ``--config-file``: values per type, counts, optional hypotheses.
+
+    ``entry`` holds ``human_values`` and ``robot_values`` (one number per type, in the order of
+    ``domain.type_names``), ``counts`` (objects per type) and optionally ``hypotheses`` (a list of
+    candidate human value vectors that must contain ``human_values``; by default the distinct
+    permutations of ``human_values``, as in section 5). ``ValueError`` on anything else.
+    """
+    if not domain.accepts_config_file:
+        raise ValueError(f"the {domain.name} domain does not take configurations from a file")
+    if not isinstance(entry, Mapping):
+        raise ValueError(f"a configuration must be a JSON object, got {type(entry).__name__}")
+    known = {"human_values", "robot_values", "counts", "hypotheses"}
+    unknown = sorted(set(entry) - known)
+    if unknown:
+        raise ValueError(f"unknown configuration fields {unknown}; expected {sorted(known)}")
+    missing = sorted({"human_values", "robot_values", "counts"} - set(entry))
+    if missing:
+        raise ValueError(f"configuration is missing {missing}")
+    n_types = len(domain.type_names)
+
+    def vector(name: str, value: Any, kind: type) -> tuple[Any, ...]:
+        if not isinstance(value, list) or len(value) != n_types:
+            raise ValueError(f"{name} must list {n_types} numbers ({', '.join(domain.type_names)})")
+        if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+            raise ValueError(f"{name} must hold numbers, got {value}")
+        if kind is int and not all(float(v).is_integer() for v in value):
+            raise ValueError(f"{name} must hold whole numbers, got {value}")
+        return tuple(kind(v) for v in value)
+
+    human = vector("human_values", entry["human_values"], float)
+    robot = vector("robot_values", entry["robot_values"], float)
+    counts = vector("counts", entry["counts"], int)
+    if not all(math.isfinite(v) for v in human + robot):
+        raise ValueError("values must be finite")
+    if any(c < 0 for c in counts) or sum(counts) == 0:
+        raise ValueError(f"counts must be non-negative with at least one object, got {list(counts)}")
+    raw_hypotheses = entry.get("hypotheses")
+    if raw_hypotheses is None:
+        hypotheses = distinct_permutations(human)
+    else:
+        if not isinstance(raw_hypotheses, list) or not raw_hypotheses:
+            raise ValueError("hypotheses must be a non-empty list of value vectors")
+        hypotheses = tuple(dict.fromkeys(vector("a hypothesis", h, float) for h in raw_hypotheses))
+        if human not in hypotheses:
+            raise ValueError("hypotheses must include human_values (the human's true values)")
+    return DeclutterConfig(human_values=human, robot_values=robot, counts=counts, hypotheses=hypotheses)
+
+
+# -- experiments ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One simulated experiment of the paper.
+
+    ``robot_beta`` fixes the robots' ``β`` whatever the preset says (Figure 8); ``None`` takes
+    the preset's.
+    """
+
+    name: str
+    figure: str
+    claim: str
+    domain: str
+    robots: tuple[str, ...]
+    humans: tuple[str, ...]
+    betas: tuple[float, ...]
+    configs: int
+    rounds: int
+    lambdas: tuple[float, ...] = (PAPER_LAMBDA,)
+    robot_beta: float | None = None
+
+
+_ALL_ROBOTS = ("baisl", "bal", "pragped", "maxent")
+_ALL_HUMANS = ("optimistic", "expected", "pedagogic")
+
+EXPERIMENTS: dict[str, Experiment] = {
+    e.name: e
+    for e in (
+        Experiment(
+            "figure2",
+            "Figure 2",
+            "rational humans: BaL and BaISL reach optimal in later rounds with the optimistic and "
+            "expected humans; Prag-Ped is best only with the pedagogic human",
+            "declutter",
+            _ALL_ROBOTS,
+            _ALL_HUMANS,
+            (INF,),
+            100,
+            6,
+        ),
+        Experiment(
+            "figure3",
+            "Figure 3",
+            "Boltzmann humans (β = 1): BaISL pays in the first rounds, then matches or beats BaL; "
+            "Prag-Ped is best only with the pedagogic human",
+            "declutter",
+            _ALL_ROBOTS,
+            _ALL_HUMANS,
+            (1.0,),
+            100,
+            6,
+        ),
+        Experiment(
+            "figures2-3",
+            "Figures 2 and 3",
+            "the full decluttering grid: both human β of Figures 2 and 3 in one run",
+            "declutter",
+            _ALL_ROBOTS,
+            _ALL_HUMANS,
+            (INF, 1.0),
+            100,
+            6,
+        ),
+        Experiment(
+            "figure6",
+            "Figure 6",
+            "dishwasher example: with information gain the team ends 3 points higher",
+            "dishwasher",
+            ("bal", "baisl"),
+            ("optimistic",),
+            (INF,),
+            1,
+            1,
+        ),
+        Experiment(
+            "figure7",
+            "Figure 7",
+            "λ from 0.6 to 1.0 with the β = 1 optimistic human: BaISL and BaL unaffected, Prag-Ped "
+            "drops slightly at λ = 1",
+            "declutter",
+            ("baisl", "bal", "pragped"),
+            ("optimistic",),
+            (1.0,),
+            50,
+            6,
+            lambdas=(0.6, 0.7, 0.8, 0.9, 1.0),
+        ),
+        Experiment(
+            "figure8",
+            "Figure 8",
+            "true human β 1, 2.5, 5, 15 with robot β 1: BaISL, BaL and Prag-Ped unaffected",
+            "declutter",
+            ("baisl", "bal", "pragped"),
+            ("optimistic",),
+            (1.0, 2.5, 5.0, 15.0),
+            50,
+            6,
+            robot_beta=1.0,
+        ),
+        Experiment(
+            "figure9",
+            "Figure 9",
+            "Team Space Fortress, rational humans: BaISL beats BaL and MaxEnt with every human; "
+            "Prag-Ped is best with the pedagogic human",
+            "space-fortress",
+            _ALL_ROBOTS,
+            _ALL_HUMANS,
+            (INF,),
+            20,
+            3,
+        ),
+        Experiment(
+            "figure10",
+            "Figure 10",
+            "Team Space Fortress, β = 1 humans: after 3 rounds BaISL beats BaL with the optimistic "
+            "and expected humans; Prag-Ped is best with the pedagogic human",
+            "space-fortress",
+            _ALL_ROBOTS,
+            _ALL_HUMANS,
+            (1.0,),
+            20,
+            3,
+        ),
+    )
+}
+"""The named experiments, one per simulated figure of the paper."""
+
+
+def get_experiment(name: str) -> Experiment:
+    """The experiment called ``name``; ``ValueError`` for an unknown one."""
+    try:
+        return EXPERIMENTS[name]
+    except KeyError:
+        raise ValueError(f"unknown experiment {name!r}; choose one of {sorted(EXPERIMENTS)}") from None
+
+
+def custom_experiment() -> Experiment:
+    """The starting point of a run without ``--experiment``: every registered robot and human."""
+    return Experiment(
+        "custom",
+        "-",
+        "a run built from the options",
+        "declutter",
+        tuple(ROBOTS),
+        tuple(HUMANS),
+        (INF,),
+        100,
+        6,
+    )
+
+
+# -- settings ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Settings:
+    """One fully resolved run: what is played, under which rewards and robot settings.
+
+    ``configs`` counts the random configurations; with ``given`` (configurations from a file)
+    it is their number. ``counts`` is the objects per type at the start of a round.
+    """
+
+    experiment: str
+    domain: str
+    preset: str
+    robots: tuple[str, ...]
+    humans: tuple[str, ...]
+    betas: tuple[float, ...]
+    lambdas: tuple[float, ...]
+    configs: int
+    rounds: int
+    seed: int
+    robot_beta: float
+    info_gain_weight: float
+    learning_starts_round: int
+    humans_may_noop: bool
+    counts: tuple[int, ...]
+    given: tuple[DeclutterConfig, ...] = ()
+
+
+def settings_for(
+    experiment: Experiment, *, preset: str | None = None, seed: int = 0, **overrides: Any
+) -> Settings:
+    """The settings of ``experiment`` under ``preset``, with any field replaced by ``overrides``.
+
+    The robot settings (``robot_beta``, ``info_gain_weight``, ``learning_starts_round``,
+    ``humans_may_noop``) come from the preset unless the experiment fixes them or an override
+    names them. ``ValueError`` for an unknown domain, preset or field.
+    """
+    domain = get_domain(overrides.get("domain", experiment.domain))
+    chosen = domain.default_preset if preset is None else preset
+    if chosen not in domain.presets:
+        raise ValueError(
+            f"the {domain.name} domain has no preset {chosen!r}; choose one of {sorted(domain.presets)}"
+        )
+    rewards = domain.presets[chosen]
+    settings = Settings(
+        experiment=experiment.name,
+        domain=domain.name,
+        preset=chosen,
+        robots=experiment.robots,
+        humans=experiment.humans,
+        betas=experiment.betas,
+        lambdas=experiment.lambdas,
+        configs=experiment.configs,
+        rounds=experiment.rounds,
+        seed=seed,
+        robot_beta=rewards.robot_beta if experiment.robot_beta is None else experiment.robot_beta,
+        info_gain_weight=rewards.info_gain_weight,
+        learning_starts_round=rewards.learning_starts_round,
+        humans_may_noop=rewards.humans_may_noop,
+        counts=domain.default_counts,
+    )
+    try:
+        settings = replace(settings, **overrides)
+    except TypeError as error:
+        raise ValueError(f"unknown setting: {error}") from None
+    if settings.given:
+        settings = replace(settings, configs=len(settings.given))
+    return settings
+
+
+def _check_names(kind: str, names: Sequence[str], registry: Mapping[str, object]) -> None:
+    if not names:
+        raise ValueError(f"name at least one {kind}")
+    for name in names:
+        if name not in registry:
+            raise ValueError(f"unknown {kind} {name!r}; choose one of {sorted(registry)}")
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise ValueError(f"{kind} {repeated[0]!r} is listed twice")
+
+
+def _check_numbers(kind: str, values: Sequence[float], check: Callable[[float], None]) -> None:
+    if not values:
+        raise ValueError(f"give at least one {kind}")
+    for value in values:
+        check(value)
+    if len(set(values)) != len(values):
+        raise ValueError(f"a {kind} is listed twice: {list(values)}")
+
+
+def check_settings(settings: Settings) -> dict[str, str]:
+    """Validate ``settings`` completely, before any game is played; return the robots' labels.
+
+    Besides the ranges of every number, it builds the first configuration's game and every
+    robot and human on it, so that parameters a robot refuses are reported now. Raises
+    ``ValueError`` with a one-line message; returns ``{robot name: label}`` (e.g. ``BaISL``).
+    """
+    domain = get_domain(settings.domain)
+    if settings.preset not in domain.presets:
+        raise ValueError(f"the {domain.name} domain has no preset {settings.preset!r}")
+    _check_names("robot", settings.robots, ROBOTS)
+    _check_names("human model", settings.humans, HUMANS)
+    _check_numbers("human beta", settings.betas, lambda b: check_beta(b, allow_infinite=True))
+    _check_numbers("lambda", settings.lambdas, check_lambda)
+    check_beta(settings.robot_beta, allow_infinite=False)
+    if not (settings.info_gain_weight >= 0 and math.isfinite(settings.info_gain_weight)):
+        raise ValueError(
+            f"the information-gain weight must be finite and >= 0, got {settings.info_gain_weight}"
+        )
+    for name, value, low in (
+        ("configurations", settings.configs, 1),
+        ("rounds", settings.rounds, 1),
+        ("seed", settings.seed, 0),
+        ("learning-starts round", settings.learning_starts_round, 0),
+    ):
+        if value < low:
+            raise ValueError(f"the number of {name} must be at least {low}, got {value}")
+    if domain.single_configuration and settings.configs != 1:
+        raise ValueError(f"the {domain.name} domain is a single configuration; got {settings.configs}")
+    if settings.given and not domain.accepts_config_file:
+        raise ValueError(f"the {domain.name} domain does not take configurations from a file")
+    if len(settings.counts) != len(domain.type_names) or any(c < 0 for c in settings.counts):
+        raise ValueError(
+            f"counts must give {len(domain.type_names)} non-negative numbers "
+            f"({', '.join(domain.type_names)}), got {list(settings.counts)}"
+        )
+    if sum(settings.counts) == 0:
+        raise ValueError("counts must put at least one object on the table")
+    config = configurations(settings, stop=1)[0]
+    game = domain.build(config, domain.presets[settings.preset])
+    theta = domain.true_hypothesis(config)
+    labels = {}
+    for robot_name, lam in itertools.product(settings.robots, settings.lambdas):
+        robot = make_robot(robot_name, game, seed=0, **robot_parameters(robot_name, settings, lam))
+        labels[robot_name] = robot.name
+    for human_name, beta in itertools.product(settings.humans, settings.betas):
+        make_human(human_name, game, theta, beta=beta, may_noop=settings.humans_may_noop)
+    return labels
+
+
+def robot_parameters(name: str, settings: Settings, lam: float) -> dict[str, Any]:
+    """The settings robot ``name`` takes, by the keyword arguments its factory accepts.
+
+    Candidates are ``lam``, ``beta`` (the robot's ``β``), ``info_gain_weight`` and
+    ``learning_starts_round``; a robot without an information-gain term (BaL) gets no weight.
+    """
+    candidates = {
+        "lam": lam,
+        "beta": settings.robot_beta,
+        "info_gain_weight": settings.info_gain_weight,
+        "learning_starts_round": settings.learning_starts_round,
+    }
+    accepted = inspect.signature(ROBOTS[name]).parameters
+    return {key: value for key, value in candidates.items() if key in accepted}
+
+
+# -- running ----------------------------------------------------------------------------------
+
+
+def format_beta(beta: float) -> str:
+    """``β`` as written in results: ``inf`` or the shortest decimal (``1``, ``2.5``)."""
+    return "inf" if math.isinf(beta) else f"{beta:g}"
+
+
+def _label(text: str) -> int:
+    return zlib.crc32(text.encode())
+
+
+def _sequence(seed: int, index: int, *labels: str) -> np.random.SeedSequence:
+    return np.random.SeedSequence([seed, index, *(_label(label) for label in labels)])
+
+
+def configurations(settings: Settings, *, stop: int | None = None) -> tuple[Any, ...]:
+    """Configurations ``0 .. stop - 1`` of the run (all of them by default).
+
+    Given configurations are returned as they are; random ones are drawn each from its own
+    generator seeded by ``(seed, index)``.
+    """
+    count = settings.configs if stop is None else min(stop, settings.configs)
+    if settings.given:
+        return settings.given[:count]
+    domain = get_domain(settings.domain)
+    preset = domain.presets[settings.preset]
+    return tuple(
+        domain.sample(np.random.default_rng(_sequence(settings.seed, i)), preset, settings.counts)
+        for i in range(count)
+    )
+
+
+@dataclass(frozen=True)
+class GameRow:
+    """One round of one game: which game, its team return and the configuration's optimum."""
+
+    config: int
+    robot: str
+    human: str
+    beta: float
+    lam: float
+    round: int
+    team_return: float
+    optimum: float
+    fraction: float
+
+
+@dataclass(frozen=True)
+class ConfigurationResult:
+    """Every game of one configuration, with the configuration's values per type."""
+
+    index: int
+    human_values: tuple[float, ...]
+    robot_values: tuple[float, ...]
+    rows: tuple[GameRow, ...]
+
+
+def run_configuration(settings: Settings, index: int, config: Any) -> ConfigurationResult:
+    """Play every robot x human x ``β`` x ``λ`` game of configuration ``index`` for ``rounds`` rounds.
+
+    Rounds are numbered from 1. The result depends only on ``settings``, ``index`` and ``config``.
+    """
+    domain = get_domain(settings.domain)
+    game = domain.build(config, domain.presets[settings.preset])
+    theta = domain.true_hypothesis(config)
+    rows: list[GameRow] = []
+    for human_name, beta in itertools.product(settings.humans, settings.betas):
+        human = make_human(human_name, game, theta, beta=beta, may_noop=settings.humans_may_noop)
+        stream = _sequence(settings.seed, index, "game", human_name, format_beta(beta))
+        for robot_name, lam in itertools.product(settings.robots, settings.lambdas):
+            robot_seed = int(_sequence(settings.seed, index, "robot", robot_name).generate_state(1)[0])
+            robot = make_robot(
+                robot_name, game, seed=robot_seed, **robot_parameters(robot_name, settings, lam)
+            )
+            result = interact(
+                game, theta, robot, human, rounds=settings.rounds, rng=np.random.default_rng(stream)
+            )
+            rows.extend(
+                GameRow(index, robot_name, human_name, beta, lam, r, float(ret), result.optimum, float(frac))
+                for r, (ret, frac) in enumerate(zip(result.returns, result.fractions, strict=True), start=1)
+            )
+    human_values, robot_values = domain.values(config)
+    return ConfigurationResult(index, human_values, robot_values, tuple(rows))
+
+
+@dataclass(frozen=True)
+class SummaryRow:
+    """The fraction of optimal of one robot, human, ``β``, ``λ`` and round over configurations.
+
+    ``sem`` is the standard error of the mean (sample standard deviation over ``sqrt(n)``);
+    ``None`` when ``n == 1``.
+    """
+
+    robot: str
+    human: str
+    beta: float
+    lam: float
+    round: int
+    mean: float
+    sem: float | None
+    n: int
+
+
+def summarize(settings: Settings, results: Sequence[ConfigurationResult]) -> tuple[SummaryRow, ...]:
+    """Mean and standard error of the fraction of optimal, ordered as the settings list them."""
+    groups: dict[tuple[str, str, float, float, int], list[float]] = {}
+    for result in results:
+        for row in result.rows:
+            groups.setdefault((row.robot, row.human, row.beta, row.lam, row.round), []).append(row.fraction)
+    summary = []
+    for robot, human, beta, lam, r in itertools.product(
+        settings.robots, settings.humans, settings.betas, settings.lambdas, range(1, settings.rounds + 1)
+    ):
+        values = groups.get((robot, human, beta, lam, r))
+        if not values:
+            continue
+        n = len(values)
+        sem = float(np.std(values, ddof=1) / math.sqrt(n)) if n > 1 else None
+        summary.append(SummaryRow(robot, human, beta, lam, r, float(np.mean(values)), sem, n))
+    return tuple(summary)
