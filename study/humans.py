@@ -20,7 +20,9 @@ import numpy as np
 from study.birl import best_case_reward, check_beta
 from study.choice import boltzmann
 from study.game import BoolArray, FloatArray, ICPLGame
+from study.pedagogy import DEFAULT_LOOKAHEAD, PragPedSolution
 from study.robots.base import RoundClock, Step
+from study.robots.bayesian import BeliefState
 
 StateT = TypeVar("StateT")
 
@@ -50,6 +52,17 @@ class Human(Protocol[StateT]):
         ...
 
 
+def human_choices(game: ICPLGame, *, may_noop: bool) -> BoolArray:
+    """``[s, a_h]``: the actions a simulated human considers (No-Op only when nothing else is left)."""
+    available = game.available_human.copy()
+    noop = game.human_noop
+    if not may_noop and noop is not None:
+        others = available.copy()
+        others[:, noop] = False
+        available[:, noop] &= ~others.any(axis=1)
+    return available
+
+
 @dataclass(frozen=True, eq=False)
 class _MyopicHuman:
     """A human whose choice depends only on the state: ``π_h(a_h|s) ∝ exp(β · value[s, a_h])``."""
@@ -71,13 +84,7 @@ class _MyopicHuman:
 
     @cached_property
     def _available(self) -> BoolArray:
-        available = self.game.available_human.copy()
-        noop = self.game.human_noop
-        if not self.may_noop and noop is not None:
-            others = available.copy()
-            others[:, noop] = False
-            available[:, noop] &= ~others.any(axis=1)
-        return available
+        return human_choices(self.game, may_noop=self.may_noop)
 
     @cached_property
     def _policy(self) -> FloatArray:
@@ -129,6 +136,66 @@ class ExpectedRewardHuman(_MyopicHuman):
         return np.asarray(np.einsum("sa,sab->sb", weights, self.game.expected_composite_reward[self.theta]))
 
 
+@dataclass(frozen=True, eq=False)
+class PedagogicHuman:
+    """The pedagogic human (§9.3.1 item 3): the human side of the pragmatic-pedagogic solution.
+
+    It tracks the belief a Prag-Ped robot would hold (updated with the pedagogic likelihood, as
+    ``study.robots.pragped`` does) and, since it cannot see the robot's simultaneous move, scores
+    each of its actions by the pedagogic ``Q(s, b, a_h, a_r; θ^h)`` averaged over the robot actions
+    available in ``s`` (the paper sums them, which only rescales ``β``), then chooses by ``β``.
+
+    Args:
+        game: the ICPL game.
+        theta: the true hypothesis.
+        beta: the human's own rationality (``inf``: rational).
+        may_noop: whether it may choose No-Op while other actions remain.
+        solution: the pragmatic-pedagogic solution it reasons with; its ``β`` is the one of the
+            robot's model of the human (share the robot's solution to share its cache).
+    """
+
+    game: ICPLGame
+    theta: int
+    beta: float
+    may_noop: bool
+    solution: PragPedSolution
+    name: str = "pedagogic"
+
+    def __post_init__(self) -> None:
+        check_beta(self.beta, allow_infinite=True)
+        if not 0 <= self.theta < self.game.n_hypotheses:
+            raise ValueError(f"theta {self.theta} is not a hypothesis index in [0, {self.game.n_hypotheses})")
+        if self.solution.game is not self.game:
+            raise ValueError("the pragmatic-pedagogic solution belongs to another game")
+
+    @cached_property
+    def _available(self) -> BoolArray:
+        return human_choices(self.game, may_noop=self.may_noop)
+
+    def initial_state(self) -> BeliefState:
+        """A uniform model of the robot's belief before the first round."""
+        n = self.game.n_hypotheses
+        return BeliefState(np.full(n, -np.log(n)), RoundClock())
+
+    def start_round(self, state: BeliefState) -> BeliefState:
+        """The modelled belief carries over, as the robot's does."""
+        return BeliefState(state.log_belief, state.clock.next_round())
+
+    def policy(self, state: BeliefState, s: int) -> FloatArray:
+        """``π_h(a_h | s, b) ∝ exp(β · mean_{a_r} Q(s, b, a_h, a_r; θ^h))``."""
+        node = self.solution.node(state.clock.step_index, s, state.belief)
+        robot_actions = self.game.available_robot[s]
+        values = node.Q[self.theta][robot_actions].mean(axis=0)
+        return boltzmann(values, self._available[s], self.beta)
+
+    def observe(self, state: BeliefState, step: Step) -> BeliefState:
+        """Update the modelled belief as the Prag-Ped robot would."""
+        log_belief = self.solution.update_log_belief(
+            state.log_belief, state.clock.step_index, step.state, step.robot_action, step.human_action
+        )
+        return BeliefState(log_belief, state.clock.next_step())
+
+
 def optimistic_human(
     game: ICPLGame, theta: int, *, beta: float = float("inf"), may_noop: bool = True
 ) -> OptimisticHuman:
@@ -141,3 +208,19 @@ def expected_reward_human(
 ) -> ExpectedRewardHuman:
     """An expected-reward human with the true hypothesis ``theta``."""
     return ExpectedRewardHuman(game, theta, beta, may_noop, "expected")
+
+
+def pedagogic_human(
+    game: ICPLGame,
+    theta: int,
+    *,
+    beta: float = float("inf"),
+    may_noop: bool = True,
+    model_beta: float = 1.0,
+    lookahead: int | None = DEFAULT_LOOKAHEAD,
+    solution: PragPedSolution | None = None,
+) -> PedagogicHuman:
+    """A pedagogic human; ``model_beta`` and ``lookahead`` define its solution unless one is given."""
+    if solution is None:
+        solution = PragPedSolution(game, model_beta, lookahead)
+    return PedagogicHuman(game, theta, beta, may_noop, solution, "pedagogic")

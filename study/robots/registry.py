@@ -6,9 +6,10 @@ from collections.abc import Callable
 from typing import Any
 
 from study.game import ICPLGame
-from study.humans import Human, expected_reward_human, optimistic_human
+from study.humans import Human, expected_reward_human, optimistic_human, pedagogic_human
 from study.robots.base import Robot
 from study.robots.bayesian import baisl, bal
+from study.robots.pragped import pragped
 
 RobotFactory = Callable[..., Robot[Any]]
 HumanFactory = Callable[..., Human[Any]]
@@ -16,14 +17,19 @@ HumanFactory = Callable[..., Human[Any]]
 ROBOTS: dict[str, RobotFactory] = {
     "bal": bal,
     "baisl": baisl,
+    "pragped": pragped,
 }
 """Robot name -> factory ``(game, *, seed, **parameters) -> Robot``."""
 
 HUMANS: dict[str, HumanFactory] = {
     "optimistic": optimistic_human,
     "expected": expected_reward_human,
+    "pedagogic": pedagogic_human,
 }
-"""Human model name -> factory ``(game, theta, *, beta, may_noop) -> Human``."""
+"""Human model name -> factory ``(game, theta, *, beta, may_noop, **parameters) -> Human``.
+
+The pedagogic human takes ``solution=`` (share the Prag-Ped robot's, so both reuse one cache),
+or ``model_beta`` and ``lookahead``."""
 
 
 def make_robot(name: str, game: ICPLGame, *, seed: int = 0, **parameters: Any) -> Robot[Any]:
@@ -39,11 +45,20 @@ def make_robot(name: str, game: ICPLGame, *, seed: int = 0, **parameters: Any) -
 
 
 def make_human(
-    name: str, game: ICPLGame, theta: int, *, beta: float = float("inf"), may_noop: bool = True
+    name: str,
+    game: ICPLGame,
+    theta: int,
+    *,
+    beta: float = float("inf"),
+    may_noop: bool = True,
+    **parameters: Any,
 ) -> Human[Any]:
-    """Build the simulated human called ``name``; ``ValueError`` for an unknown name."""
+    """Build the simulated human called ``name``; ``ValueError`` for an unknown name or parameter."""
     try:
         factory = HUMANS[name]
     except KeyError:
         raise ValueError(f"unknown human model {name!r}; choose one of {sorted(HUMANS)}") from None
-    return factory(game, theta, beta=beta, may_noop=may_noop)
+    try:
+        return factory(game, theta, beta=beta, may_noop=may_noop, **parameters)
+    except TypeError as error:
+        raise ValueError(f"bad parameters for human model {name!r}: {error}") from None

@@ -1,0 +1,198 @@
+"""The Pragmatic-Pedagogic solution (Fisac et al. 2017) as the paper states it (§9.3.1 item 3, §9.3.2 item 3).
+
+The human's Q runs over the state, the robot's belief, both actions and the hypothesis:
+
+    Q(s, b, a_h, a_r; θ) = R_θ(s, a_r, a_h) + γ E_{s', a_h'}[ Q(s', b', a_h', π_r*(s', b'); θ) ]
+    b'(θ | s, b, a_r, a_h) ∝ L(a_h | s, a_r, θ) b(θ)
+    π_h(a_h | s, b, a_r, θ) ∝ exp(β Q(s, b, a_h, a_r; θ))                      (pedagogic human)
+    π_r*(s, b) = argmax_{a_r} Σ_θ b(θ) Σ_{a_h} π_h(a_h | s, b, a_r, θ) Q(s, b, a_h, a_r; θ)
+
+Readings of the open points (see ``docs/science.md``):
+
+- **The robot's best response is taken at the next state** ``(s', b')``, as the equation writes it
+  (the authors' code indexed it at ``s``). It weights the human's actions by the pedagogic policy;
+  the printed ``Σ_{a_h, θ} Q b`` leaves that weight out, which would make the robot expect every
+  human action equally often.
+- **The expectation over ``a_h'``** is under the pedagogic policy at the next node.
+- **The belief update inside the recursion** uses the *literal* human model ``L(a_h | s, a_r, θ) ∝
+  exp(β Q*_θ(s, a_r, a_h))`` (Boltzmann on the full-information joint Q). Written literally, the
+  update would use the pedagogic policy of the same node, which depends on that node's Q, which
+  depends on the update: a fixed point per node of an exponentially large tree. With the literal
+  model the recursion is well defined: the human teaches a robot that reads its actions literally.
+  The robot in the actual game (``study.robots.pragped``) and the pedagogic human's model of it update
+  with the pedagogic policy, as the issue asks.
+- **Finite horizon, exact by default.** A node is ``(t, s, b)``; the belief reached after a sequence of
+  joint actions is determined by it, so the recursion is a finite tree, solved with memoisation over
+  equal ``(t, s, b)`` nodes. ``lookahead = k`` is the one approximation: below ``k`` levels of the tree
+  the belief stops changing (``b' = b``), and the rest of the round is solved by the same backup,
+  vectorised over states. ``lookahead=None`` is exact; ``benchmarks/pragped_lookahead.py`` measures
+  what a finite lookahead changes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from study.birl import check_beta
+from study.choice import TIE_TOLERANCE, boltzmann
+from study.game import FloatArray, ICPLGame
+from study.planning import backward_induction
+
+DEFAULT_LOOKAHEAD = 1
+"""Tree levels in which the belief follows the human by default (see ``benchmarks/pragped_lookahead.py``)."""
+
+BELIEF_KEY_DECIMALS = 12
+"""Beliefs equal to this many decimals are the same tree node."""
+
+
+@dataclass(frozen=True, eq=False)
+class PedagogicNode:
+    """The solution at one node ``(t, s, b)``.
+
+    Attributes:
+        Q: ``Q(s, b, a_h, a_r; θ)`` as ``[θ, a_r, a_h]``.
+        policy: the pedagogic human ``π_h(a_h | s, b, a_r, θ)`` as ``[θ, a_r, a_h]``.
+        robot_scores: ``Σ_θ b(θ) Σ_{a_h} π_h Q`` per robot action; ``-inf`` where unavailable.
+        value: the node's value for every hypothesis, ``[θ]``.
+    """
+
+    Q: FloatArray
+    policy: FloatArray
+    robot_scores: FloatArray
+    value: FloatArray
+
+
+def _backup(
+    Q: FloatArray,
+    belief: FloatArray,
+    available_robot: np.ndarray,
+    available_human: np.ndarray,
+    beta: float,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The pedagogic policy, the robot's scores and the value from ``Q[θ, ..., a_r, a_h]``.
+
+    A leading state axis ``...`` is optional. The robot's best response is uniform over tied best
+    actions, so the value is a deterministic function of the node.
+    """
+    policy = boltzmann(Q, available_human[..., None, :], beta)
+    expected = (policy * Q).sum(axis=-1)
+    scores = np.where(available_robot, np.tensordot(belief, expected, axes=1), -np.inf)
+    best = scores >= scores.max(axis=-1, keepdims=True) - TIE_TOLERANCE
+    weights = best / best.sum(axis=-1, keepdims=True)
+    value = (weights[None] * expected).sum(axis=-1)
+    return policy, scores, value
+
+
+def belief_key(belief: FloatArray) -> bytes:
+    """A hashable key under which equal beliefs meet as one node."""
+    return np.round(belief, BELIEF_KEY_DECIMALS).tobytes()
+
+
+@dataclass(frozen=True, eq=False)
+class PragPedSolution:
+    """The pragmatic-pedagogic solution of one game, computed lazily node by node.
+
+    Args:
+        game: the ICPL game.
+        beta: the ``β`` of the pedagogic policy and of the literal model inside the recursion.
+        lookahead: levels of the tree in which the belief follows the human's actions; ``None``
+            (exact) follows it to the end of the round.
+    """
+
+    game: ICPLGame
+    beta: float = 1.0
+    lookahead: int | None = None
+    _nodes: dict[tuple[int, int, bytes, int], PedagogicNode] = field(default_factory=dict, repr=False)
+    _frozen: dict[bytes, FloatArray] = field(default_factory=dict, repr=False)
+    _literal: list[FloatArray] = field(default_factory=list, repr=False)
+
+    def __post_init__(self) -> None:
+        check_beta(self.beta, allow_infinite=False)
+        if self.lookahead is not None and self.lookahead < 0:
+            raise ValueError(f"lookahead must be None or non-negative, got {self.lookahead}")
+
+    @property
+    def literal_likelihood(self) -> FloatArray:
+        """``L(a_h | s, a_r, θ)`` at step ``t`` as ``[θ, t, s, a_r, a_h]``."""
+        if not self._literal:
+            game = self.game
+            Q = np.stack(
+                [
+                    backward_induction(game, game.expected_composite_reward[q], gamma=game.gamma)
+                    for q in range(game.n_hypotheses)
+                ]
+            )
+            Q = np.where(np.isfinite(Q), Q, 0.0)  # unavailable robot actions: never taken, any finite value
+            self._literal.append(boltzmann(Q, game.available_human[None, None, :, None, :], self.beta))
+        return self._literal[0]
+
+    def node(self, t: int, s: int, belief: FloatArray) -> PedagogicNode:
+        """The solution at step ``t`` of a round, state ``s`` and robot belief ``b``."""
+        game = self.game
+        game.check_state(s)
+        if not 0 <= t < game.horizon:
+            raise ValueError(f"step {t} is outside the round's horizon of {game.horizon} steps")
+        depth = game.horizon if self.lookahead is None else self.lookahead
+        return self._node(t, s, np.asarray(belief, dtype=float), depth)
+
+    def _node(self, t: int, s: int, belief: FloatArray, depth: int) -> PedagogicNode:
+        key = (t, s, belief_key(belief), depth)
+        cached = self._nodes.get(key)
+        if cached is not None:
+            return cached
+        game = self.game
+        n_theta = game.n_hypotheses
+        continuation = np.zeros((n_theta, game.n_robot_actions, game.n_human_actions))
+        if t + 1 < game.horizon:
+            literal = self.literal_likelihood[:, t, s]
+            for a_r, a_h in zip(*np.nonzero(game.available_joint[s]), strict=True):
+                child_belief = belief
+                if depth > 0:
+                    child_belief = belief * literal[:, a_r, a_h]
+                    child_belief = child_belief / child_belief.sum()
+                for s_next in np.flatnonzero(game.T[s, a_r, a_h]):
+                    value = self._value(t + 1, int(s_next), child_belief, depth - 1)
+                    continuation[:, a_r, a_h] += game.T[s, a_r, a_h, s_next] * value
+        Q = game.expected_composite_reward[:, s] + game.gamma * continuation
+        policy, scores, value = _backup(
+            Q, belief, game.available_robot[s], game.available_human[s], self.beta
+        )
+        node = PedagogicNode(Q=Q, policy=policy, robot_scores=scores, value=value)
+        self._nodes[key] = node
+        return node
+
+    def _value(self, t: int, s: int, belief: FloatArray, depth: int) -> FloatArray:
+        if self.game.terminal[s]:
+            return np.zeros(self.game.n_hypotheses)
+        if depth <= 0:
+            return self._frozen_values(belief)[t, :, s]
+        return self._node(t, s, belief, depth).value
+
+    def _frozen_values(self, belief: FloatArray) -> FloatArray:
+        """``V[t, θ, s]`` of the recursion with the belief held at ``b`` for the rest of the round."""
+        key = belief_key(belief)
+        cached = self._frozen.get(key)
+        if cached is not None:
+            return cached
+        game = self.game
+        V = np.zeros((game.horizon + 1, game.n_hypotheses, game.n_states))
+        available_robot = game.available_robot
+        for t in range(game.horizon - 1, -1, -1):
+            Q = game.expected_composite_reward + game.gamma * np.einsum("sabt,qt->qsab", game.T, V[t + 1])
+            _, _, V[t] = _backup(Q, belief, available_robot, game.available_human, self.beta)
+            V[t][:, game.terminal] = 0.0
+        self._frozen[key] = V
+        return V
+
+    def update_log_belief(
+        self, log_belief: FloatArray, t: int, step_state: int, a_r: int, a_h: int
+    ) -> FloatArray:
+        """``b'(θ) ∝ π_h(a_h | s, b, a_r, θ) b(θ)``: the pragmatic robot's update (§9.3.2 item 3)."""
+        node = self.node(t, step_state, np.exp(log_belief))
+        likelihood = node.policy[:, a_r, a_h]
+        if not np.all(likelihood > 0):
+            raise ValueError(f"human action {a_h} is not available in state {step_state}")
+        updated = log_belief + np.log(likelihood)
+        return np.asarray(updated - np.logaddexp.reduce(updated))
