@@ -1,0 +1,1 @@
+"""The database: typed models, the engine with its SQLite recipe, and migrations."""

@@ -1,0 +1,167 @@
+"""The stored record of a study: study versions, participants, blocks, steps and answers.
+
+Everything a server needs to continue a participant lives in these tables; no process keeps
+state that matters. The UNIQUE keys are what make retries and concurrent workers safe: one row
+per (participant, seq) and per (participant, block, round, step), one answer per item.
+"""
+
+from __future__ import annotations
+
+from datetime import datetime
+
+from sqlalchemy import (
+    JSON,
+    BigInteger,
+    Boolean,
+    DateTime,
+    Float,
+    ForeignKey,
+    Integer,
+    String,
+    Text,
+    UniqueConstraint,
+)
+from sqlalchemy.orm import Mapped, mapped_column
+
+from server.db.base import Base, utc_now
+
+Stamp = DateTime(timezone=True)
+
+
+class StudyVersion(Base):
+    """One version of a study file, by the SHA-256 of its bytes; participants point to it."""
+
+    __tablename__ = "study_versions"
+
+    hash: Mapped[str] = mapped_column(String(64), primary_key=True)
+    name: Mapped[str] = mapped_column(String(64))
+    version: Mapped[str] = mapped_column(String(32))
+    source: Mapped[str] = mapped_column(Text)
+    created_at: Mapped[datetime] = mapped_column(Stamp, default=utc_now)
+
+
+class Participant(Base):
+    """A participant (or bot): their assignment, their rewards and where they are in the study.
+
+    ``stage`` is one of ``consent, instructions, training, play, survey, questionnaire, complete,
+    declined``; ``block_index`` is the block (training task or partner) the stage refers to.
+    The token itself is never stored, only its SHA-256.
+    """
+
+    __tablename__ = "participants"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    token_hash: Mapped[str] = mapped_column(String(64), unique=True)
+    public_id: Mapped[str] = mapped_column(String(32), unique=True)
+    study_hash: Mapped[str] = mapped_column(ForeignKey("study_versions.hash"), index=True)
+    is_bot: Mapped[bool] = mapped_column(Boolean, default=False)
+    prolific_pid: Mapped[str | None] = mapped_column(String(64), index=True)
+    study_id: Mapped[str | None] = mapped_column(String(64))
+    session_id: Mapped[str | None] = mapped_column(String(64))
+    seed: Mapped[int] = mapped_column(BigInteger)
+    square_row: Mapped[int | None] = mapped_column(Integer)
+    partner_order: Mapped[list[str]] = mapped_column(JSON)
+    human_values: Mapped[list[float]] = mapped_column(JSON)
+    robot_values: Mapped[list[float]] = mapped_column(JSON)
+    stage: Mapped[str] = mapped_column(String(16))
+    block_index: Mapped[int] = mapped_column(Integer, default=0)
+    created_at: Mapped[datetime] = mapped_column(Stamp, default=utc_now)
+    active_at: Mapped[datetime] = mapped_column(Stamp, default=utc_now)
+    consented_at: Mapped[datetime | None] = mapped_column(Stamp)
+    completed_at: Mapped[datetime | None] = mapped_column(Stamp)
+
+
+class Block(Base):
+    """A started block: a training task or one robot partner, with the robot's stored seed."""
+
+    __tablename__ = "blocks"
+    __table_args__ = (UniqueConstraint("participant_id", "block_index"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    participant_id: Mapped[int] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"))
+    block_index: Mapped[int] = mapped_column(Integer)
+    kind: Mapped[str] = mapped_column(String(16))
+    partner_key: Mapped[str] = mapped_column(String(64))
+    robot: Mapped[str] = mapped_column(String(64))
+    robot_seed: Mapped[int] = mapped_column(BigInteger)
+    optimum: Mapped[float] = mapped_column(Float)
+    started_at: Mapped[datetime] = mapped_column(Stamp, default=utc_now)
+    finished_at: Mapped[datetime | None] = mapped_column(Stamp)
+
+
+class StepRecord(Base):
+    """One joint step.
+
+    The row is written when the step opens, with the robot's decision; the
+    human's action, the outcome and every reward component complete it in one transaction.
+    """
+
+    __tablename__ = "steps"
+    __table_args__ = (
+        UniqueConstraint("participant_id", "seq"),
+        UniqueConstraint("participant_id", "block_index", "round_index", "step_index"),
+    )
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    participant_id: Mapped[int] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"))
+    seq: Mapped[int] = mapped_column(Integer)
+    block_index: Mapped[int] = mapped_column(Integer)
+    round_index: Mapped[int] = mapped_column(Integer)
+    step_index: Mapped[int] = mapped_column(Integer)
+    state_before: Mapped[int] = mapped_column(Integer)
+    counts_before: Mapped[list[int]] = mapped_column(JSON)
+    robot_action: Mapped[int] = mapped_column(Integer)
+    robot_scores: Mapped[list[float | None]] = mapped_column(JSON)
+    belief: Mapped[list[float] | None] = mapped_column(JSON)
+    predicted_human: Mapped[list[float] | None] = mapped_column(JSON)
+    information_gain: Mapped[list[float] | None] = mapped_column(JSON)
+    alpha: Mapped[float | None] = mapped_column(Float)
+    opened_at: Mapped[datetime] = mapped_column(Stamp, default=utc_now)
+    human_action: Mapped[int | None] = mapped_column(Integer)
+    state_after: Mapped[int | None] = mapped_column(Integer)
+    counts_after: Mapped[list[int] | None] = mapped_column(JSON)
+    reward_task: Mapped[float | None] = mapped_column(Float)
+    reward_robot: Mapped[float | None] = mapped_column(Float)
+    reward_human: Mapped[float | None] = mapped_column(Float)
+    reward_team: Mapped[float | None] = mapped_column(Float)
+    submitted_at: Mapped[datetime | None] = mapped_column(Stamp)
+    response_time_ms: Mapped[float | None] = mapped_column(Float)
+
+
+class SurveyAnswer(Base):
+    """One Likert answer given after a partner block."""
+
+    __tablename__ = "survey_answers"
+    __table_args__ = (UniqueConstraint("participant_id", "block_index", "item"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    participant_id: Mapped[int] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"))
+    block_index: Mapped[int] = mapped_column(Integer)
+    item: Mapped[str] = mapped_column(String(64))
+    value: Mapped[int] = mapped_column(Integer)
+    response_time_ms: Mapped[float | None] = mapped_column(Float)
+    created_at: Mapped[datetime] = mapped_column(Stamp, default=utc_now)
+
+
+class QuestionnaireAnswer(Base):
+    """One answer of the final questionnaire, as text (numbers and choices as written)."""
+
+    __tablename__ = "questionnaire_answers"
+    __table_args__ = (UniqueConstraint("participant_id", "item"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    participant_id: Mapped[int] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"))
+    item: Mapped[str] = mapped_column(String(64))
+    value: Mapped[str | None] = mapped_column(Text)
+    response_time_ms: Mapped[float | None] = mapped_column(Float)
+    created_at: Mapped[datetime] = mapped_column(Stamp, default=utc_now)
+
+
+class ExperimenterCredential(Base):
+    """An experimenter's bearer token, stored as its SHA-256."""
+
+    __tablename__ = "experimenter_credentials"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    token_hash: Mapped[str] = mapped_column(String(64), unique=True)
+    created_at: Mapped[datetime] = mapped_column(Stamp, default=utc_now)
