@@ -1,0 +1,1 @@
+"""The study definition: a versioned TOML file validated by Pydantic (``schema``, ``loader``)."""
