@@ -1,0 +1,277 @@
+"""The JSON the API speaks (Pydantic), kept apart from the ORM models.
+
+``*In`` models are request bodies (unknown keys are errors, sizes bounded); the others are what
+the server answers. ``ParticipantView`` is everything a browser page needs to render the
+participant's current stage.
+"""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Annotated
+
+from pydantic import BaseModel, ConfigDict, Field
+
+Identifier = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.:-]+$")]
+ItemKey = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_-]*$")]
+Millis = Annotated[float, Field(ge=0, le=86_400_000, allow_inf_nan=False)]
+
+
+class In(BaseModel):
+    """A request body: unknown keys are errors."""
+
+    model_config = ConfigDict(extra="forbid")
+
+
+class JoinIn(In):
+    """Joining the study; the recruitment identifiers are optional and kept with the participant."""
+
+    prolific_pid: Identifier | None = None
+    study_id: Identifier | None = None
+    session_id: Identifier | None = None
+    bot: bool = False
+
+
+class ConsentIn(In):
+    """The participant's answer to the consent form."""
+
+    consent: bool
+
+
+class StepIn(In):
+    """The human's action for the open step, with the client's response time."""
+
+    action: int = Field(ge=0, le=63)
+    response_time_ms: Millis | None = None
+
+
+class SurveyAnswerIn(In):
+    """One Likert answer."""
+
+    item: ItemKey
+    value: int = Field(ge=0, le=20)
+    response_time_ms: Millis | None = None
+
+
+class SurveyIn(In):
+    """The answers to every Likert item of one partner."""
+
+    answers: list[SurveyAnswerIn] = Field(min_length=1, max_length=32)
+
+
+class QuestionnaireAnswerIn(In):
+    """One answer of the final questionnaire (``null`` to skip an optional item)."""
+
+    item: ItemKey
+    value: Annotated[str, Field(max_length=5000)] | int | float | None = None
+    response_time_ms: Millis | None = None
+
+
+class QuestionnaireIn(In):
+    """The answers of the final questionnaire."""
+
+    answers: list[QuestionnaireAnswerIn] = Field(max_length=64)
+
+
+class Message(BaseModel):
+    """An error: a short sentence that never echoes the request."""
+
+    detail: str
+
+
+class ObjectTypeView(BaseModel):
+    """One object type with both agents' individual rewards (the robot does not know yours)."""
+
+    index: int
+    name: str
+    heavy: bool
+    fragile: bool
+    color: str
+    your_reward: float
+    robot_reward: float
+    start: int
+    remaining: int
+
+
+class ActionView(BaseModel):
+    """One of the human's actions and whether it can be chosen now."""
+
+    index: int
+    label: str
+    available: bool
+
+
+class RulesView(BaseModel):
+    """The task reward and the rules, which both agents know."""
+
+    preset: str
+    per_object: float
+    step_cost: float
+    contested: str
+    horizon: int
+
+
+class RewardsView(BaseModel):
+    """Every reward component of one step; ``team`` is the composite (their sum)."""
+
+    task: float
+    robot: float
+    human: float
+    team: float
+
+
+class StepResultView(BaseModel):
+    """A stored step: both actions, the states and the rewards."""
+
+    seq: int
+    block: int
+    round: int
+    step: int
+    counts_before: list[int]
+    counts_after: list[int]
+    robot_action: int
+    human_action: int
+    rewards: RewardsView
+    round_over: bool
+    cleared: bool
+
+
+class TaskView(BaseModel):
+    """A block being played: a training task or a robot partner."""
+
+    block: int
+    kind: str
+    title: str
+    text: str
+    partner_label: str
+    round: int
+    rounds: int | None
+    step: int
+    horizon: int
+    open_step: int
+    object_types: list[ObjectTypeView]
+    actions: list[ActionView]
+    rules: RulesView
+    score: float
+    round_scores: list[float]
+    last_step: StepResultView | None
+
+
+class LikertItemView(BaseModel):
+    """A Likert item to answer."""
+
+    key: str
+    text: str
+    scale: int
+    anchors: list[str]
+
+
+class SurveyView(BaseModel):
+    """The survey after a partner."""
+
+    block: int
+    partner_label: str
+    text: str
+    items: list[LikertItemView]
+
+
+class QuestionView(BaseModel):
+    """A final-questionnaire item."""
+
+    key: str
+    text: str
+    kind: str
+    required: bool
+    choices: list[str]
+    minimum: float | None
+    maximum: float | None
+    max_length: int
+    scale: int
+
+
+class QuestionnaireView(BaseModel):
+    """The final questionnaire."""
+
+    text: str
+    items: list[QuestionView]
+
+
+class CompletionView(BaseModel):
+    """Shown only once everything is stored."""
+
+    text: str
+    code: str
+    redirect_url: str | None
+
+
+class ProgressView(BaseModel):
+    """Where the participant is in the whole session (partner is 1-based, 0 before the first)."""
+
+    block: int
+    blocks: int
+    partner: int
+    partners: int
+
+
+class StudyView(BaseModel):
+    """The study's name, version and title."""
+
+    name: str
+    version: str
+    title: str
+
+
+class ParticipantView(BaseModel):
+    """Everything the page needs for the current stage; only the stage's own part is set.
+
+    ``stage`` is one of ``consent, instructions, training, play, survey, questionnaire,
+    complete, declined``.
+    """
+
+    public_id: str
+    stage: str
+    study: StudyView
+    progress: ProgressView
+    text: str | None = None
+    task: TaskView | None = None
+    survey: SurveyView | None = None
+    questionnaire: QuestionnaireView | None = None
+    completion: CompletionView | None = None
+
+
+class JoinedView(BaseModel):
+    """A new participant: the token (keep it; it is the only key) and the page to open."""
+
+    token: str
+    url: str
+    view: ParticipantView
+
+
+class StepOutcome(BaseModel):
+    """The stored result of a step and the participant's view after it."""
+
+    result: StepResultView
+    view: ParticipantView
+
+
+class ParticipantSummary(BaseModel):
+    """One participant in the experimenter's listing."""
+
+    public_id: str
+    stage: str
+    is_bot: bool
+    square_row: int | None
+    partner_order: list[str]
+    prolific_pid: str | None
+    study_hash: str
+    steps: int
+    created_at: datetime
+    active_at: datetime
+    completed_at: datetime | None
+
+
+class Health(BaseModel):
+    """The server is up and its database answers."""
+
+    status: str
+    study: str

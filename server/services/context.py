@@ -1,0 +1,69 @@
+"""Loading a participant with their study version and block plans, by token."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from server.db.base import utc_now
+from server.db.models import Participant, StudyVersion
+from server.definition.loader import LoadedStudy, parse_study
+from server.services.errors import NotFoundError
+from server.services.games import BlockPlan, block_plans
+
+_studies: dict[str, LoadedStudy] = {}
+"""Parsed study versions by hash: a cache of what the database holds, never the only copy."""
+
+
+def token_hash(token: str) -> str:
+    """The SHA-256 of a participant or experimenter token, as stored."""
+    return hashlib.sha256(token.encode("utf-8")).hexdigest()
+
+
+@dataclass(frozen=True)
+class ParticipantContext:
+    """A participant row with the study version they joined and their blocks."""
+
+    participant: Participant
+    study: LoadedStudy
+    plans: tuple[BlockPlan, ...]
+
+
+def study_version(session: Session, digest: str) -> LoadedStudy:
+    """The stored study version with this hash, parsed."""
+    if digest not in _studies:
+        source = session.execute(select(StudyVersion.source).where(StudyVersion.hash == digest)).scalar_one()
+        _studies[digest] = parse_study(source, f"study version {digest[:12]}")
+    return _studies[digest]
+
+
+def store_study(session: Session, study: LoadedStudy) -> None:
+    """Record a study version (once per hash)."""
+    if session.get(StudyVersion, study.hash) is None:
+        info = study.definition.study
+        session.add(StudyVersion(hash=study.hash, name=info.name, version=info.version, source=study.source))
+        session.flush()
+
+
+def plans_for(participant: Participant, study: LoadedStudy) -> tuple[BlockPlan, ...]:
+    """The participant's blocks."""
+    human = tuple(float(v) for v in participant.human_values)
+    robot = tuple(float(v) for v in participant.robot_values)
+    return block_plans(study.definition, list(participant.partner_order), human, robot)
+
+
+def load_participant(session: Session, token: str, *, for_update: bool) -> ParticipantContext:
+    """The participant with this token (locked for writing when ``for_update``); 404 otherwise."""
+    query = select(Participant).where(Participant.token_hash == token_hash(token))
+    if for_update:
+        query = query.with_for_update()
+    participant = session.execute(query).scalar_one_or_none()
+    if participant is None:
+        raise NotFoundError("unknown participant token")
+    if for_update:
+        participant.active_at = utc_now()
+    study = study_version(session, participant.study_hash)
+    return ParticipantContext(participant, study, plans_for(participant, study))
