@@ -1,0 +1,1 @@
+"""The HTTP layer: the application factory, dependencies, error mapping and routers."""

@@ -1,0 +1,70 @@
+"""Errors mapped to HTTP once.
+
+Domain errors, validation errors (short, never echoing the
+input, unlike FastAPI's default 422) and database conflicts.
+"""
+
+from __future__ import annotations
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from sqlalchemy.exc import IntegrityError, OperationalError
+
+from server.schemas import Message
+from server.services.errors import DomainError
+
+MAX_LOCATION = 60
+
+
+def _short(message: str, status: int) -> JSONResponse:
+    return JSONResponse({"detail": message}, status_code=status)
+
+
+def validation_message(error: RequestValidationError) -> str:
+    """The first problem as ``invalid request: <where>: <what>``, bounded in length."""
+    problems = error.errors()
+    if not problems:
+        return "invalid request"
+    first = problems[0]
+    where = ".".join(str(part) for part in first.get("loc", ()) if part != "body")[:MAX_LOCATION]
+    what = str(first.get("msg", "invalid"))[:120]
+    more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+    return f"invalid request: {where or 'body'}: {what}{more}"
+
+
+def install(app: FastAPI) -> None:
+    """Register every handler on ``app``."""
+
+    async def domain(_: Request, error: Exception) -> JSONResponse:
+        assert isinstance(error, DomainError)
+        return _short(error.message, error.status)
+
+    async def invalid(_: Request, error: Exception) -> JSONResponse:
+        assert isinstance(error, RequestValidationError)
+        return _short(validation_message(error), 422)
+
+    async def integrity(_: Request, __: Exception) -> JSONResponse:
+        return _short("the request conflicted with a concurrent one; retry it", 409)
+
+    async def busy(_: Request, __: Exception) -> JSONResponse:
+        return _short("the database is busy; retry", 503)
+
+    app.add_exception_handler(DomainError, domain)
+    app.add_exception_handler(RequestValidationError, invalid)
+    app.add_exception_handler(IntegrityError, integrity)
+    app.add_exception_handler(OperationalError, busy)
+
+
+def responses(*statuses: int) -> dict[int | str, dict[str, object]]:
+    """OpenAPI entries for the 4xx/5xx answers a route may give (all ``Message`` bodies)."""
+    described = {
+        400: "Not allowed here (for example an unavailable action)",
+        401: "Missing or wrong experimenter token",
+        404: "Unknown participant token",
+        409: "Contradicts what is stored, or out of order",
+        413: "Request body too large",
+        422: "Malformed request",
+        503: "Database busy; retry",
+    }
+    return {status: {"model": Message, "description": described[status]} for status in statuses}

@@ -1,0 +1,1 @@
+"""Routers of short handlers; the work is in ``server.services``."""

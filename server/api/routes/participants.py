@@ -1,0 +1,82 @@
+"""The participant API: join, read the current stage, and one POST per thing a participant does.
+
+Every handler is a plain ``def`` (run in a worker thread; the robot's planning is CPU-bound)
+and every POST answers with what the page needs next.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Path
+
+from server.api.deps import CurrentStudy, ReadParticipant, ReadSession, WriteParticipant, WriteSession
+from server.api.errors import responses
+from server.schemas import (
+    ConsentIn,
+    JoinedView,
+    JoinIn,
+    ParticipantView,
+    QuestionnaireIn,
+    StepIn,
+    StepOutcome,
+    SurveyIn,
+)
+from server.services import answers, flow, views
+
+router = APIRouter(prefix="/api/participants", tags=["participants"])
+
+Seq = Annotated[int, Path(ge=0, le=1_000_000)]
+BlockIndex = Annotated[int, Path(ge=0, le=100)]
+WRITE_ERRORS = responses(400, 404, 409, 413, 422, 503)
+
+
+@router.post("", status_code=201, response_model=JoinedView, responses=responses(413, 422, 503))
+def join(request: JoinIn, study: CurrentStudy, session: WriteSession) -> JoinedView:
+    """Join the study; the answer carries the participant's token (their only key)."""
+    token, ctx = flow.join(session, study, request)
+    return JoinedView(token=token, url=f"/p/{token}", view=views.participant_view(session, ctx))
+
+
+@router.get("/{token}", response_model=ParticipantView, responses=responses(404, 422))
+def read(ctx: ReadParticipant, session: ReadSession) -> ParticipantView:
+    """Everything the page needs to render the participant's current stage (a reload resumes here)."""
+    return views.participant_view(session, ctx)
+
+
+@router.post("/{token}/consent", response_model=ParticipantView, responses=WRITE_ERRORS)
+def consent(request: ConsentIn, ctx: WriteParticipant, session: WriteSession) -> ParticipantView:
+    """Give (or refuse) consent."""
+    flow.consent(session, ctx, request.consent)
+    return views.participant_view(session, ctx)
+
+
+@router.post("/{token}/instructions", response_model=ParticipantView, responses=WRITE_ERRORS)
+def instructions(ctx: WriteParticipant, session: WriteSession) -> ParticipantView:
+    """Confirm the instructions were read; the first training task opens."""
+    flow.finish_instructions(session, ctx)
+    return views.participant_view(session, ctx)
+
+
+@router.post("/{token}/steps/{seq}", response_model=StepOutcome, responses=WRITE_ERRORS)
+def step(seq: Seq, request: StepIn, ctx: WriteParticipant, session: WriteSession) -> StepOutcome:
+    """Submit the human's action for the open step ``seq``; a retry with the same action is safe."""
+    row = flow.submit_step(session, ctx, seq, request.action, request.response_time_ms)
+    result = views.step_result(ctx.plans[row.block_index], row)
+    return StepOutcome(result=result, view=views.participant_view(session, ctx))
+
+
+@router.post("/{token}/surveys/{block}", response_model=ParticipantView, responses=WRITE_ERRORS)
+def survey(
+    block: BlockIndex, request: SurveyIn, ctx: WriteParticipant, session: WriteSession
+) -> ParticipantView:
+    """Answer the Likert items about the partner of ``block``; the next partner starts."""
+    answers.submit_survey(session, ctx, block, request.answers)
+    return views.participant_view(session, ctx)
+
+
+@router.post("/{token}/questionnaire", response_model=ParticipantView, responses=WRITE_ERRORS)
+def questionnaire(request: QuestionnaireIn, ctx: WriteParticipant, session: WriteSession) -> ParticipantView:
+    """Answer the final questionnaire; the answer shows the completion code once all is stored."""
+    answers.submit_questionnaire(session, ctx, request.answers)
+    return views.participant_view(session, ctx)
