@@ -12,7 +12,12 @@ import importlib
 import sys
 from types import ModuleType
 
-COMMANDS: tuple[str, ...] = ("server.commands.simulate",)
+COMMANDS: tuple[str, ...] = (
+    "server.commands.simulate",
+    "server.commands.serve",
+    "server.commands.db",
+    "server.commands.bots",
+)
 """Dotted module names of the subcommands, in the order ``--help`` lists them."""
 
 

@@ -1,0 +1,1 @@
+"""Bots: simulated humans from ``study/`` playing whole sessions through the HTTP API."""

@@ -1,0 +1,201 @@
+"""One bot: a simulated human of ``study/`` playing a whole session the way a browser does.
+
+The bot knows only what the page shows: the object types, both agents' rewards, the rules and
+the layout. From them it builds the same decluttering game a person would reason about and acts
+by the human model's policy. Its random choices are seeded by ``(seed, bot, step)``, so a step
+retried after a lost reply is the same step with the same action.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from server.bots.client import BotError, RetryingClient
+from study.domains.decluttering import (
+    DeclutterConfig,
+    ObjectType,
+    declutter_game,
+    distinct_permutations,
+    get_preset,
+)
+from study.game import ICPLGame
+from study.humans import Human
+from study.planning import optimal_return
+from study.robots.base import Step
+from study.robots.registry import make_human
+
+
+@dataclass(frozen=True)
+class BotConfig:
+    """How bots play: the human model, its rationality ``β``, the seed and the run's label."""
+
+    human: str = "optimistic"
+    beta: float = float("inf")
+    seed: int = 0
+    run: str = "bots"
+    patience: float = 60.0
+
+
+@dataclass(frozen=True)
+class BotResult:
+    """A finished session."""
+
+    index: int
+    token: str
+    public_id: str
+    steps: int
+    retries: int
+    seconds: float
+    completion_code: str
+
+
+@dataclass
+class _Block:
+    index: int
+    game: ICPLGame
+    theta: int
+    human: Human[Any]
+    state: Any
+    round: int
+    optimum: float
+
+
+def _block_game(task: dict[str, Any]) -> tuple[ICPLGame, int]:
+    kinds = tuple(ObjectType(t["name"], heavy=t["heavy"], fragile=t["fragile"]) for t in task["object_types"])
+    human = tuple(float(t["your_reward"]) for t in task["object_types"])
+    robot = tuple(float(t["robot_reward"]) for t in task["object_types"])
+    layout = tuple(int(t["start"]) for t in task["object_types"])
+    hypotheses = distinct_permutations(human)
+    game = declutter_game(
+        DeclutterConfig(human, robot, layout, hypotheses),
+        preset=get_preset(task["rules"]["preset"]),
+        types=kinds,
+    )
+    return game, hypotheses.index(human)
+
+
+class Bot:
+    """Plays one participant's session through ``client``."""
+
+    def __init__(self, client: RetryingClient, config: BotConfig, index: int) -> None:
+        self.client = client
+        self.config = config
+        self.index = index
+        self.block: _Block | None = None
+        self.steps = 0
+        self.last_fraction = 0.5
+
+    def _rng(self, *key: int) -> np.random.Generator:
+        return np.random.default_rng([self.config.seed, self.index, *key])
+
+    def _enter(self, task: dict[str, Any]) -> _Block:
+        if self.block is None or self.block.index != task["block"]:
+            game, theta = _block_game(task)
+            human = make_human(self.config.human, game, theta, beta=self.config.beta)
+            state = human.start_round(human.initial_state())
+            self.block = _Block(task["block"], game, theta, human, state, 0, optimal_return(game, theta))
+        block = self.block
+        if task["round"] != block.round:
+            block.state = block.human.start_round(block.state)
+            block.round = task["round"]
+        return block
+
+    def _step(self, token: str, task: dict[str, Any]) -> dict[str, Any]:
+        block = self._enter(task)
+        states = block.game.metadata["states"]
+        assert isinstance(states, tuple)
+        s = states.index(tuple(t["remaining"] for t in task["object_types"]))
+        seq = int(task["open_step"])
+        rng = self._rng(seq)
+        policy = block.human.policy(block.state, s)
+        action = int(rng.choice(block.game.n_human_actions, p=policy))
+        body = {"action": action, "response_time_ms": float(rng.uniform(400, 2500))}
+        outcome = self.client.post(f"/api/participants/{token}/steps/{seq}", body)
+        result = outcome["result"]
+        if result["human_action"] != action or result["seq"] != seq:
+            raise BotError(f"step {seq}: the server stored another step or action")
+        step = Step(s, result["robot_action"], action, states.index(tuple(result["counts_after"])))
+        block.state = block.human.observe(block.state, step)
+        self.steps += 1
+        if result["round_over"] and task["kind"] == "partner":
+            score = task["score"] + result["rewards"]["team"]
+            self.last_fraction = max(0.0, score) / block.optimum if block.optimum > 0 else 0.5
+        view: dict[str, Any] = outcome["view"]
+        return view
+
+    def _survey(self, token: str, survey: dict[str, Any]) -> dict[str, Any]:
+        rng = self._rng(1_000_000 + survey["block"])
+        answers = []
+        for item in survey["items"]:
+            value = 1 + (item["scale"] - 1) * self.last_fraction + rng.normal(0, 0.6)
+            answers.append(
+                {
+                    "item": item["key"],
+                    "value": int(np.clip(round(value), 1, item["scale"])),
+                    "response_time_ms": float(rng.uniform(1500, 6000)),
+                }
+            )
+        view: dict[str, Any] = self.client.post(
+            f"/api/participants/{token}/surveys/{survey['block']}", {"answers": answers}
+        )
+        return view
+
+    def _questionnaire(self, token: str, questionnaire: dict[str, Any]) -> dict[str, Any]:
+        rng = self._rng(2_000_000)
+        answers: list[dict[str, Any]] = []
+        for item in questionnaire["items"]:
+            value: str | int
+            if item["kind"] == "number":
+                low = int(item["minimum"] if item["minimum"] is not None else 0)
+                high = int(item["maximum"] if item["maximum"] is not None else low + 50)
+                value = int(rng.integers(low, min(high, low + 50) + 1))
+            elif item["kind"] == "likert":
+                value = int(rng.integers(1, item["scale"] + 1))
+            elif item["kind"] == "choice":
+                value = str(rng.choice(item["choices"]))
+            else:
+                value = "a simulated participant (bot)"
+            answers.append(
+                {"item": item["key"], "value": value, "response_time_ms": float(rng.uniform(2000, 9000))}
+            )
+        view: dict[str, Any] = self.client.post(
+            f"/api/participants/{token}/questionnaire", {"answers": answers}
+        )
+        return view
+
+    def play(self) -> BotResult:
+        """Join, consent, train, play every partner, answer everything; the completion code at the end."""
+        started = time.monotonic()
+        pid = f"bot-{self.config.run}-{self.index}"
+        joined = self.client.post("/api/participants", {"bot": True, "prolific_pid": pid})
+        token: str = joined["token"]
+        view: dict[str, Any] = self.client.get(f"/api/participants/{token}")
+        for _ in range(10_000):
+            stage = view["stage"]
+            if stage == "complete":
+                return BotResult(
+                    self.index,
+                    token,
+                    view["public_id"],
+                    self.steps,
+                    self.client.retries,
+                    time.monotonic() - started,
+                    view["completion"]["code"],
+                )
+            if stage == "consent":
+                view = self.client.post(f"/api/participants/{token}/consent", {"consent": True})
+            elif stage == "instructions":
+                view = self.client.post(f"/api/participants/{token}/instructions")
+            elif stage in ("training", "play"):
+                view = self._step(token, view["task"])
+            elif stage == "survey":
+                view = self._survey(token, view["survey"])
+            elif stage == "questionnaire":
+                view = self._questionnaire(token, view["questionnaire"])
+            else:
+                raise BotError(f"bot {self.index}: unexpected stage {stage!r}")
+        raise BotError(f"bot {self.index}: the session did not end")

@@ -1,0 +1,24 @@
+"""Many bots at once, each in its own thread with its own connection."""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+
+from server.bots.client import RetryingClient
+from server.bots.player import Bot, BotConfig, BotResult
+
+
+def play_one(url: str, config: BotConfig, index: int) -> BotResult:
+    """Play bot ``index``'s whole session against ``url``."""
+    client = RetryingClient(url, patience=config.patience)
+    try:
+        return Bot(client, config, index).play()
+    finally:
+        client.close()
+
+
+def run_bots(url: str, participants: int, concurrency: int, config: BotConfig) -> list[BotResult]:
+    """Play ``participants`` sessions, ``concurrency`` at a time; the first failure is raised."""
+    with ThreadPoolExecutor(max_workers=concurrency) as pool:
+        futures = [pool.submit(play_one, url, config, i) for i in range(participants)]
+        return [future.result() for future in futures]

@@ -1,0 +1,55 @@
+"""``icpl bots``: simulated participants playing whole sessions through the HTTP API."""
+
+from __future__ import annotations
+
+import argparse
+import secrets
+import sys
+import time
+
+from server.bots.client import BotError
+from server.bots.player import BotConfig
+from server.bots.runner import run_bots
+from study.robots.registry import HUMANS
+
+NAME = "bots"
+HELP = "Play complete study sessions with simulated humans (for tests and a dry run)."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``icpl bots``."""
+    parser.add_argument("--url", default="http://127.0.0.1:8000", help="the study server")
+    parser.add_argument("--participants", type=int, default=4, help="sessions to play (default 4)")
+    parser.add_argument("--concurrency", type=int, default=4, help="sessions at once (default 4)")
+    parser.add_argument("--human", default="optimistic", help=f"human model, one of {sorted(HUMANS)}")
+    parser.add_argument("--beta", type=float, default=float("inf"), help="rationality β (default inf)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the bots' choices (default 0)")
+    parser.add_argument("--patience", type=float, default=60.0, help="seconds a request may keep failing")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Play the sessions and print one summary line."""
+    if args.human not in HUMANS:
+        print(f"icpl bots: unknown --human {args.human!r}; choose one of {sorted(HUMANS)}", file=sys.stderr)
+        return 2
+    if args.participants < 1 or args.concurrency < 1 or args.seed < 0 or not args.beta > 0:
+        print(
+            "icpl bots: --participants and --concurrency must be >= 1, --seed >= 0, --beta > 0",
+            file=sys.stderr,
+        )
+        return 2
+    config = BotConfig(args.human, args.beta, args.seed, secrets.token_hex(4), args.patience)
+    started = time.monotonic()
+    try:
+        results = run_bots(args.url, args.participants, args.concurrency, config)
+    except BotError as error:
+        print(f"icpl bots: {error}", file=sys.stderr)
+        return 1
+    seconds = time.monotonic() - started
+    steps = sum(r.steps for r in results)
+    retries = sum(r.retries for r in results)
+    print(
+        f"{len(results)} sessions complete in {seconds:.1f} s ({len(results) / seconds:.2f} sessions/s, "
+        f"{steps / seconds:.0f} steps/s, {retries} retries)"
+    )
+    return 0

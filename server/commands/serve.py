@@ -1,0 +1,83 @@
+"""``icpl serve``: migrate the database, make sure an experimenter token exists, run the server."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import uvicorn
+
+from server.db.engine import Database, create_db_engine
+from server.db.migrate import upgrade
+from server.definition.loader import load_study
+from server.services.experimenter import issue_token
+from server.settings import Settings
+
+NAME = "serve"
+HELP = "Apply the migrations, then run the study server (prints the participant link)."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``icpl serve``."""
+    parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    parser.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    parser.add_argument("--workers", type=int, default=1, help="uvicorn worker processes (default 1)")
+    parser.add_argument("--database-url", help="overrides ICPL_DATABASE_URL")
+    parser.add_argument("--study", help="study TOML file; overrides ICPL_STUDY_FILE")
+
+
+def prepare(settings: Settings) -> str | None:
+    """Migrate the database and return a new experimenter token if none existed yet."""
+    upgrade(settings.database_url)
+    database = Database(
+        create_db_engine(settings.database_url, busy_timeout_ms=settings.sqlite_busy_timeout_ms)
+    )
+    try:
+        with database.write() as session:
+            return issue_token(session, rotate=False)
+    finally:
+        database.dispose()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate, migrate, print the links, then serve until interrupted."""
+    if not 0 < args.port < 65536 or args.workers < 1:
+        print("icpl serve: --port must be in 1..65535 and --workers at least 1", file=sys.stderr)
+        return 2
+    if args.database_url:
+        os.environ["ICPL_DATABASE_URL"] = args.database_url
+    if args.study:
+        os.environ["ICPL_STUDY_FILE"] = args.study
+    settings = Settings()
+    try:
+        study = load_study(settings.study_file)
+    except ValueError as error:
+        print(f"icpl serve: {error}", file=sys.stderr)
+        return 2
+    token = prepare(settings)
+    base = f"http://{args.host}:{args.port}"
+    info = study.definition.study
+    print(f"Study: {info.name} version {info.version} ({settings.study_file}, sha256 {study.hash[:12]})")
+    print(f"Database: {settings.database_url} (migrations applied)")
+    print(f"Participant link: {base}/join")
+    print(f"  with recruitment identifiers: {base}/join?PROLIFIC_PID=...&STUDY_ID=...&SESSION_ID=...")
+    if token is not None:
+        print(f"Experimenter login (shown once; store it): {token}")
+    else:
+        print(
+            "Experimenter login: the token printed at first start (`icpl db token --rotate` issues a new one)"
+        )
+    print(
+        f"  use it as: curl -H 'Authorization: Bearer <token>' {base}/api/experimenter/participants",
+        flush=True,
+    )
+    uvicorn.run(
+        "server.api.app:create_app",
+        factory=True,
+        host=args.host,
+        port=args.port,
+        workers=args.workers,
+        log_level="warning",
+    )
+    return 0
