@@ -47,6 +47,7 @@ from study.domains.decluttering import (
 )
 from study.game import ICPLGame
 from study.interaction import interact
+from study.pedagogy import DEFAULT_LOOKAHEAD, PragPedSolution
 from study.robots.registry import HUMANS, ROBOTS, make_human, make_robot
 
 INF = float("inf")
@@ -63,10 +64,13 @@ class Domain:
 
     Attributes:
         name: the domain's name on the command line.
-        presets: the reward presets it accepts; each also carries the default robot settings.
+        presets: the presets it accepts; each carries the default robot settings and, for
+            decluttering, the rewards (Team Space Fortress has its own rewards, so there a
+            preset only chooses the robot settings).
         default_preset: the preset used when none is named.
         type_names: the object (or action) types whose values describe a configuration.
-        default_counts: objects per type at the start of a round (decluttering).
+        default_counts: objects per type at the start of a round; empty where the domain
+            has no counts (Team Space Fortress).
         sample: ``(rng, preset, counts) -> configuration``.
         build: ``(configuration, preset) -> ICPLGame``.
         values: ``configuration -> (human values, robot values)`` per type.
@@ -88,12 +92,13 @@ class Domain:
     accepts_config_file: bool = False
 
 
-def _declutter_values(config: DeclutterConfig) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    return config.human_values, config.robot_values
+def _values(config: Any) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """A configuration's human and robot values (decluttering and Team Space Fortress alike)."""
+    return tuple(config.human_values), tuple(config.robot_values)
 
 
-def _true_hypothesis(config: DeclutterConfig) -> int:
-    return config.true_hypothesis
+def _true_hypothesis(config: Any) -> int:
+    return int(config.true_hypothesis)
 
 
 def _declutter() -> Domain:
@@ -105,7 +110,7 @@ def _declutter() -> Domain:
         default_counts=(1, 1, 1),
         sample=sample_configuration,
         build=lambda config, preset: declutter_game(config, preset=preset),
-        values=_declutter_values,
+        values=_values,
         true_hypothesis=_true_hypothesis,
         accepts_config_file=True,
     )
@@ -120,14 +125,26 @@ def _dishwasher() -> Domain:
         default_counts=DISHWASHER_CONFIG.counts,
         sample=lambda rng, preset, counts: DISHWASHER_CONFIG,
         build=lambda config, preset: dishwasher_game(),
-        values=_declutter_values,
+        values=_values,
         true_hypothesis=_true_hypothesis,
         single_configuration=True,
     )
 
 
 def _space_fortress() -> Domain:
-    raise ValueError("the space-fortress domain is not available yet (study/domains/space_fortress.py)")
+    from study.domains import space_fortress as tsf
+
+    return Domain(
+        name="space-fortress",
+        presets=PRESETS,
+        default_preset="paper",
+        type_names=tuple(tsf.ACTIONS[a] for a in tsf.TASK_ACTIONS),
+        default_counts=(),
+        sample=lambda rng, preset, counts: tsf.sample_configuration(rng),
+        build=lambda config, preset: tsf.space_fortress_game(config),
+        values=_values,
+        true_hypothesis=_true_hypothesis,
+    )
 
 
 DOMAINS: dict[str, Callable[[], Domain]] = {
@@ -471,39 +488,75 @@ def check_settings(settings: Settings) -> dict[str, str]:
         raise ValueError(f"the {domain.name} domain is a single configuration; got {settings.configs}")
     if settings.given and not domain.accepts_config_file:
         raise ValueError(f"the {domain.name} domain does not take configurations from a file")
-    if len(settings.counts) != len(domain.type_names) or any(c < 0 for c in settings.counts):
+    if not domain.default_counts:
+        if settings.counts:
+            raise ValueError(f"the {domain.name} domain has no object counts")
+    elif len(settings.counts) != len(domain.type_names) or any(c < 0 for c in settings.counts):
         raise ValueError(
             f"counts must give {len(domain.type_names)} non-negative numbers "
             f"({', '.join(domain.type_names)}), got {list(settings.counts)}"
         )
-    if sum(settings.counts) == 0:
+    elif sum(settings.counts) == 0:
         raise ValueError("counts must put at least one object on the table")
     config = configurations(settings, stop=1)[0]
     game = domain.build(config, domain.presets[settings.preset])
     theta = domain.true_hypothesis(config)
+    shared = shared_parameters(game, settings)
     labels = {}
     for robot_name, lam in itertools.product(settings.robots, settings.lambdas):
-        robot = make_robot(robot_name, game, seed=0, **robot_parameters(robot_name, settings, lam))
+        robot = make_robot(robot_name, game, seed=0, **robot_parameters(robot_name, settings, lam, shared))
         labels[robot_name] = robot.name
     for human_name, beta in itertools.product(settings.humans, settings.betas):
-        make_human(human_name, game, theta, beta=beta, may_noop=settings.humans_may_noop)
+        parameters = human_parameters(human_name, settings, shared)
+        make_human(human_name, game, theta, beta=beta, may_noop=settings.humans_may_noop, **parameters)
     return labels
 
 
-def robot_parameters(name: str, settings: Settings, lam: float) -> dict[str, Any]:
+def _accepted(factory: Callable[..., Any], candidates: Mapping[str, Any]) -> dict[str, Any]:
+    accepted = inspect.signature(factory).parameters
+    return {key: value for key, value in candidates.items() if key in accepted}
+
+
+def shared_parameters(game: ICPLGame, settings: Settings) -> dict[str, Any]:
+    """What the players of one configuration share: the pragmatic-pedagogic ``solution``.
+
+    The Prag-Ped robot and the pedagogic human reason with the same solution (built for the
+    robots' ``β``); it is a cache of solved nodes, so sharing it across the games of a
+    configuration only saves time. It is built only when a robot or human takes it.
+    """
+    takers = [ROBOTS[r] for r in settings.robots] + [HUMANS[h] for h in settings.humans]
+    if not any("solution" in inspect.signature(f).parameters for f in takers):
+        return {}
+    return {"solution": PragPedSolution(game, settings.robot_beta, DEFAULT_LOOKAHEAD)}
+
+
+def robot_parameters(
+    name: str, settings: Settings, lam: float, shared: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
     """The settings robot ``name`` takes, by the keyword arguments its factory accepts.
 
-    Candidates are ``lam``, ``beta`` (the robot's ``β``), ``info_gain_weight`` and
-    ``learning_starts_round``; a robot without an information-gain term (BaL) gets no weight.
+    Candidates are ``lam``, ``beta`` (the robot's ``β``), ``info_gain_weight``,
+    ``learning_starts_round`` and the ``shared`` objects; a robot without an information-gain
+    term (BaL) gets no weight, one without ``λ`` (Prag-Ped) no ``λ``.
     """
     candidates = {
         "lam": lam,
         "beta": settings.robot_beta,
         "info_gain_weight": settings.info_gain_weight,
         "learning_starts_round": settings.learning_starts_round,
+        **(shared or {}),
     }
-    accepted = inspect.signature(ROBOTS[name]).parameters
-    return {key: value for key, value in candidates.items() if key in accepted}
+    return _accepted(ROBOTS[name], candidates)
+
+
+def human_parameters(
+    name: str, settings: Settings, shared: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """The extra settings human model ``name`` takes: the robots' ``β`` as ``model_beta`` and ``shared``.
+
+    The pedagogic human models the Prag-Ped robot, so its model's ``β`` is the robots'.
+    """
+    return _accepted(HUMANS[name], {"model_beta": settings.robot_beta, **(shared or {})})
 
 
 # -- running ----------------------------------------------------------------------------------
@@ -572,14 +625,18 @@ def run_configuration(settings: Settings, index: int, config: Any) -> Configurat
     domain = get_domain(settings.domain)
     game = domain.build(config, domain.presets[settings.preset])
     theta = domain.true_hypothesis(config)
+    shared = shared_parameters(game, settings)
     rows: list[GameRow] = []
     for human_name, beta in itertools.product(settings.humans, settings.betas):
-        human = make_human(human_name, game, theta, beta=beta, may_noop=settings.humans_may_noop)
+        parameters = human_parameters(human_name, settings, shared)
+        human = make_human(
+            human_name, game, theta, beta=beta, may_noop=settings.humans_may_noop, **parameters
+        )
         stream = _sequence(settings.seed, index, "game", human_name, format_beta(beta))
         for robot_name, lam in itertools.product(settings.robots, settings.lambdas):
             robot_seed = int(_sequence(settings.seed, index, "robot", robot_name).generate_state(1)[0])
             robot = make_robot(
-                robot_name, game, seed=robot_seed, **robot_parameters(robot_name, settings, lam)
+                robot_name, game, seed=robot_seed, **robot_parameters(robot_name, settings, lam, shared)
             )
             result = interact(
                 game, theta, robot, human, rounds=settings.rounds, rng=np.random.default_rng(stream)

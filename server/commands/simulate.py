@@ -195,7 +195,7 @@ def _resolved_command(
     ]
     words += [f"--config-file={config_file}"] if config_file else [f"--configs={s.configs}"]
     words += [
-        f"--counts={','.join(map(str, s.counts))}",
+        *([f"--counts={','.join(map(str, s.counts))}"] if s.counts else []),
         f"--rounds={s.rounds}",
         f"--robot-beta={s.robot_beta:g}",
         f"--info-gain-weight={s.info_gain_weight:g}",

@@ -62,9 +62,7 @@ def settings_record(settings: Settings) -> dict[str, Any]:
 def _csv_cell(value: Any) -> str:
     if value is None:
         return ""
-    if isinstance(value, float):
-        return format_beta(value) if value == float("inf") else repr(value)
-    return str(value)
+    return repr(value) if isinstance(value, float) else str(value)
 
 
 def _write_csv(path: pathlib.Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
@@ -91,7 +89,11 @@ def write_results(
     """
     type_names = [_slug(t) for t in get_domain(settings.domain).type_names]
     summary_path = out / "results.csv"
-    _write_csv(summary_path, SUMMARY_COLUMNS, [list(summary_record(r).values()) for r in summary])
+    _write_csv(
+        summary_path,
+        SUMMARY_COLUMNS,
+        [(r.robot, r.human, format_beta(r.beta), r.lam, r.round, r.mean, r.sem, r.n) for r in summary],
+    )
     games_path = out / "games.csv"
     header = (*GAME_COLUMNS, *(f"human_{t}" for t in type_names), *(f"robot_{t}" for t in type_names))
     _write_csv(
@@ -99,7 +101,17 @@ def write_results(
         header,
         [
             (
-                *(g.config, g.robot, g.human, g.beta, g.lam, g.round, g.team_return, g.optimum, g.fraction),
+                *(
+                    g.config,
+                    g.robot,
+                    g.human,
+                    format_beta(g.beta),
+                    g.lam,
+                    g.round,
+                    g.team_return,
+                    g.optimum,
+                    g.fraction,
+                ),
                 *result.human_values,
                 *result.robot_values,
             )
