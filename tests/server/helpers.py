@@ -1,0 +1,227 @@
+"""Real parts for the server tests: study files, migrated SQLite files, uvicorn subprocesses."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import httpx
+from sqlalchemy.orm import Session
+
+from server.db.engine import Database, create_db_engine
+from server.db.migrate import upgrade
+
+REPO = Path(__file__).resolve().parents[2]
+
+SMALL_STUDY = """
+[study]
+name = "test-study"
+version = "1"
+title = "A small study for tests"
+
+[task]
+preset = "paper"
+rounds_per_partner = 3
+layout = [1, 1, 1]
+object_types = [
+    { name = "heavy fragile", heavy = true, fragile = true },
+    { name = "heavy sturdy", heavy = true, fragile = false },
+    { name = "light fragile", heavy = false, fragile = true },
+]
+
+[rewards.human]
+mode = "sampled"
+seed = 7
+
+[rewards.robot]
+mode = "permutation"
+
+[counterbalancing]
+scheme = "latin-square"
+
+[[partners]]
+key = "baisl"
+robot = "baisl"
+label = "Robot Blue"
+
+[[partners]]
+key = "bal"
+robot = "bal"
+label = "Robot Green"
+
+[[partners]]
+key = "baisl-5"
+robot = "baisl"
+label = "Robot Red"
+params = { beta = 5.0 }
+
+[[partners]]
+key = "bal-5"
+robot = "bal"
+label = "Robot Yellow"
+params = { beta = 5.0 }
+
+[[training]]
+title = "Training 1"
+text = "Clear the light objects."
+layout = [0, 0, 2]
+partner = "idle"
+human_values = [5, 5, 5]
+robot_values = [5, 5, 5]
+
+[[training]]
+title = "Training 2"
+text = "Lift the heavy object together."
+layout = [0, 1, 0]
+partner = "joins-heavy"
+human_values = [5, 5, 5]
+robot_values = [5, 5, 5]
+
+[[survey]]
+key = "fluency"
+text = "The robot and I worked fluently together."
+
+[[survey]]
+key = "learned"
+text = "The robot learned my preferences."
+
+[[questionnaire]]
+key = "age"
+text = "Age?"
+kind = "number"
+minimum = 18
+maximum = 99
+required = false
+
+[[questionnaire]]
+key = "hand"
+text = "Which hand do you use?"
+kind = "choice"
+choices = ["left", "right"]
+
+[texts]
+consent = "Do you agree?"
+instructions = "Clear the table together."
+
+[completion]
+code = "TEST-CODE"
+redirect_url = "https://example.org/done"
+"""
+
+
+def write_study(folder: Path, text: str = SMALL_STUDY, name: str = "study.toml") -> Path:
+    """Write a study file and return its path."""
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+def migrated_url(folder: Path) -> str:
+    """A fresh SQLite file with the real migrations applied."""
+    url = f"sqlite:///{folder / 'icpl.sqlite3'}"
+    upgrade(url)
+    return url
+
+
+@contextmanager
+def database(url: str) -> Iterator[Database]:
+    """The real engine over ``url``."""
+    db = Database(create_db_engine(url))
+    try:
+        yield db
+    finally:
+        db.dispose()
+
+
+@contextmanager
+def reading(url: str) -> Iterator[Session]:
+    """A read session over ``url``."""
+    with database(url) as db, db.read() as session:
+        yield session
+
+
+def free_port() -> int:
+    """A free TCP port on the loopback interface."""
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+class LiveServer:
+    """A real uvicorn subprocess on 127.0.0.1 over a real SQLite file."""
+
+    def __init__(self, url: str, study: Path, *, workers: int = 1, port: int | None = None) -> None:
+        self.database_url = url
+        self.study = study
+        self.workers = workers
+        self.port = port or free_port()
+        self.process: subprocess.Popen[bytes] | None = None
+
+    @property
+    def url(self) -> str:
+        """The server's base URL."""
+        return f"http://127.0.0.1:{self.port}"
+
+    def start(self) -> LiveServer:
+        """Start uvicorn and wait (bounded) until it answers its health check."""
+        env = {**os.environ, "ICPL_DATABASE_URL": self.database_url, "ICPL_STUDY_FILE": str(self.study)}
+        command = [
+            sys.executable,
+            "-m",
+            "uvicorn",
+            "--factory",
+            "server.api.app:create_app",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(self.port),
+            "--workers",
+            str(self.workers),
+            "--log-level",
+            "warning",
+        ]
+        self.process = subprocess.Popen(command, cwd=REPO, env=env, start_new_session=True)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                raise RuntimeError(f"uvicorn exited with {self.process.returncode}")
+            try:
+                if httpx.get(f"{self.url}/api/health", timeout=2).status_code == 200:
+                    return self
+            except httpx.TransportError:
+                pass
+            time.sleep(0.1)
+        raise RuntimeError("uvicorn did not become healthy within 60 s")
+
+    def kill(self) -> None:
+        """SIGKILL the server's whole process group (master and workers), then reap it."""
+        assert self.process is not None
+        os.killpg(self.process.pid, signal.SIGKILL)
+        self.process.wait()
+
+    def stop(self) -> None:
+        """Stop the server gracefully (SIGTERM), or kill it if it does not stop."""
+        if self.process is None or self.process.poll() is not None:
+            return
+        os.killpg(self.process.pid, signal.SIGTERM)
+        try:
+            self.process.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            self.kill()
+
+
+@contextmanager
+def live_server(folder: Path, study_text: str = SMALL_STUDY, *, workers: int = 1) -> Iterator[LiveServer]:
+    """A migrated database, a study file and a running server, stopped at the end."""
+    server = LiveServer(migrated_url(folder), write_study(folder, study_text), workers=workers).start()
+    try:
+        yield server
+    finally:
+        server.stop()
