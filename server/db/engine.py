@@ -75,12 +75,9 @@ class Database:
 
     @contextmanager
     def read(self) -> Iterator[Session]:
-        """A session in a read-only transaction (rolled back at the end)."""
+        """A session in a read-only transaction, ended (rolled back) when the session closes."""
         with self._reader() as session:
-            try:
-                yield session
-            finally:
-                session.rollback()
+            yield session
 
     def dispose(self) -> None:
         """Close every pooled connection."""

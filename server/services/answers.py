@@ -91,6 +91,8 @@ def submit_questionnaire(
 ) -> None:
     """Validate and store the final questionnaire; the participant is then complete."""
     participant = ctx.participant
+    if participant.stage not in ("questionnaire", "complete"):
+        raise ConflictError(f"the questionnaire is not open (stage: {participant.stage})")
     items = {item.key: item for item in ctx.study.definition.questionnaire}
     given = {a.item: a for a in answers}
     if len(given) != len(answers) or not set(given) <= set(items):
@@ -102,8 +104,6 @@ def submit_questionnaire(
         if stored != values:
             raise ConflictError("the questionnaire was already stored with other answers")
         return
-    if participant.stage != "questionnaire":
-        raise ConflictError(f"the questionnaire is not open (stage: {participant.stage})")
     for key, value in values.items():
         timing = given[key].response_time_ms if key in given else None
         session.add(
