@@ -27,8 +27,10 @@ unit: $(STAMP)
 
 test: lint typecheck unit
 
+# The study server on http://127.0.0.1:8000 with the default study (ICPL_* variables or .env
+# override it); `icpl serve` applies the migrations first and prints the participant link.
 serve: $(STAMP)
-	@echo "The study server arrives with its issue; meanwhile: $(BIN)/icpl --help"
+	$(BIN)/icpl serve --host 127.0.0.1 --port 8000
 
 clean:
 	rm -rf $(VENV) .mypy_cache .pytest_cache .ruff_cache
