@@ -109,7 +109,9 @@ def test_check_settings_reports_parameters_a_robot_refuses():
     settings = settings_for(get_experiment("figure2"), robots=("baisl",), humans=("optimistic",))
     with pytest.raises(ValueError, match="info_gain_weight"):
         check_settings(dataclasses.replace(settings, info_gain_weight=0.0))
-    assert check_settings(dataclasses.replace(settings, robots=("bal",), info_gain_weight=0.0)) == {"bal": "BaL"}
+    assert check_settings(dataclasses.replace(settings, robots=("bal",), info_gain_weight=0.0)) == {
+        "bal": "BaL"
+    }
 
 
 def test_the_dishwasher_is_a_single_configuration():
@@ -136,7 +138,9 @@ def test_a_configuration_does_not_depend_on_how_many_are_drawn():
 
 
 def test_run_configuration_plays_every_game_and_round():
-    settings = small("figure2", betas=(INF, 1.0), rounds=3, humans=("optimistic", "expected"))
+    settings = small(
+        "figure2", betas=(INF, 1.0), rounds=3, robots=("bal", "baisl"), humans=("optimistic", "expected")
+    )
     config = configurations(settings)[0]
     result = run_configuration(settings, 0, config)
     assert result.human_values == config.human_values and result.robot_values == config.robot_values
@@ -153,7 +157,7 @@ def test_run_configuration_plays_every_game_and_round():
 
 
 def test_a_game_does_not_depend_on_the_other_games_of_its_configuration():
-    settings = small("figure3", rounds=3, humans=("optimistic",))
+    settings = small("figure3", rounds=3, robots=("baisl", "bal"), humans=("optimistic",))
     config = configurations(settings)[0]
     both = run_configuration(settings, 0, config)
     alone = run_configuration(dataclasses.replace(settings, robots=("bal",)), 0, config)
@@ -161,7 +165,9 @@ def test_a_game_does_not_depend_on_the_other_games_of_its_configuration():
 
 
 def test_summarize_gives_mean_and_standard_error_per_round():
-    settings = settings_for(get_experiment("figure2"), robots=("bal",), humans=("optimistic",), configs=3, rounds=2)
+    settings = settings_for(
+        get_experiment("figure2"), robots=("bal",), humans=("optimistic",), configs=3, rounds=2
+    )
 
     def row(config, r, fraction):
         return GameRow(config, "bal", "optimistic", INF, 0.9, r, fraction * 10, 10.0, fraction)
@@ -200,7 +206,12 @@ def test_configuration_from_mapping():
     assert config.human_values == (2.0, 4.0, 9.0) and config.counts == (1, 1, 2)
     assert config.hypotheses == distinct_permutations((2.0, 4.0, 9.0))
     given = configuration_from_mapping(
-        {"human_values": [2, 4, 9], "robot_values": [3, 2, 7], "counts": [1, 1, 1], "hypotheses": [[9, 4, 2], [2, 4, 9]]},
+        {
+            "human_values": [2, 4, 9],
+            "robot_values": [3, 2, 7],
+            "counts": [1, 1, 1],
+            "hypotheses": [[9, 4, 2], [2, 4, 9]],
+        },
         domain,
     )
     assert given.hypotheses == ((9.0, 4.0, 2.0), (2.0, 4.0, 9.0)) and given.true_hypothesis == 1
@@ -210,12 +221,20 @@ def test_configuration_from_mapping():
     ("entry", "message"),
     [
         ({"human_values": [1, 2, 3], "robot_values": [1, 2, 3]}, "missing"),
-        ({"human_values": [1, 2], "robot_values": [1, 2, 3], "counts": [1, 1, 1]}, "human_values must list 3"),
+        (
+            {"human_values": [1, 2], "robot_values": [1, 2, 3], "counts": [1, 1, 1]},
+            "human_values must list 3",
+        ),
         ({"human_values": [1, 2, "x"], "robot_values": [1, 2, 3], "counts": [1, 1, 1]}, "numbers"),
         ({"human_values": [1, 2, 3], "robot_values": [1, 2, 3], "counts": [1, 1.5, 1]}, "whole numbers"),
         ({"human_values": [1, 2, 3], "robot_values": [1, 2, 3], "counts": [0, 0, 0]}, "at least one object"),
         (
-            {"human_values": [1, 2, 3], "robot_values": [1, 2, 3], "counts": [1, 1, 1], "hypotheses": [[3, 2, 1]]},
+            {
+                "human_values": [1, 2, 3],
+                "robot_values": [1, 2, 3],
+                "counts": [1, 1, 1],
+                "hypotheses": [[3, 2, 1]],
+            },
             "must include human_values",
         ),
         ({"human_values": [1, 2, 3], "robot_values": [1, 2, 3], "counts": [1, 1, 1], "extra": 1}, "unknown"),

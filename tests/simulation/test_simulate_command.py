@@ -24,11 +24,19 @@ def simulate(out, *options):
     return main(["simulate", "--quiet", "--out", str(out), *options])
 
 
-def tiny(name, configs=2):
+def tiny(name, rounds=1):
+    """The experiment with its registered robots and humans, two configurations and ``rounds`` rounds."""
     experiment = EXPERIMENTS[name]
-    options = ["--experiment", name, "--robots", registered(experiment.robots), "--humans", registered(experiment.humans)]
+    options = [
+        "--experiment",
+        name,
+        "--robots",
+        registered(experiment.robots),
+        "--humans",
+        registered(experiment.humans),
+    ]
     if experiment.domain != "dishwasher":
-        options += ["--configs", str(configs), "--rounds", str(min(experiment.rounds, 2))]
+        options += ["--configs", "2", "--rounds", str(rounds)]
     return options
 
 
@@ -49,7 +57,9 @@ def test_each_experiment_writes_its_outputs_and_is_the_same_on_one_or_two_worker
     settings = record["settings"]
     summary = read_csv(one / "results.csv")
     assert list(summary[0]) == SUMMARY_HEADER
-    combos = len(settings["robots"]) * len(settings["humans"]) * len(settings["betas"]) * len(settings["lambdas"])
+    combos = (
+        len(settings["robots"]) * len(settings["humans"]) * len(settings["betas"]) * len(settings["lambdas"])
+    )
     assert len(summary) == combos * settings["rounds"]
     assert {int(r["round"]) for r in summary} == set(range(1, settings["rounds"] + 1))
     assert {r["beta"] for r in summary} == {str(b) if b == "inf" else f"{b:g}" for b in settings["betas"]}
@@ -74,7 +84,8 @@ def test_each_experiment_writes_its_outputs_and_is_the_same_on_one_or_two_worker
 
 def test_the_resolved_command_reproduces_the_run(tmp_path):
     first = tmp_path / "first"
-    assert simulate(first, *tiny("figure3"), "--preset", "authors-code", "--seed", "3") == 0
+    options = ["--experiment", "figure3", "--robots", "bal,baisl", "--humans", "optimistic", "--configs", "3"]
+    assert simulate(first, *options, "--rounds", "3", "--preset", "authors-code", "--seed", "3") == 0
     resolved = (first / "command.txt").read_text().split("# fully resolved\n")[1].strip()
     words = shlex.split(resolved)[1:]
     again = tmp_path / "again"
@@ -82,6 +93,32 @@ def test_the_resolved_command_reproduces_the_run(tmp_path):
     assert main([*words, "--quiet"]) == 0
     assert (first / "games.csv").read_bytes() == (again / "games.csv").read_bytes()
     assert plan(build_parser().parse_args(words)).settings.preset == "authors-code"
+
+
+def test_rounds_are_numbered_from_one_in_every_table(tmp_path):
+    options = [
+        "--robots",
+        "bal,baisl",
+        "--humans",
+        "optimistic,expected",
+        "--betas",
+        "inf,2.5",
+        "--configs",
+        "3",
+    ]
+    assert simulate(tmp_path, *options, "--rounds", "4", "--workers", "2") == 0
+    summary = read_csv(tmp_path / "results.csv")
+    assert len(summary) == 2 * 2 * 2 * 4
+    assert [r["round"] for r in summary[:4]] == ["1", "2", "3", "4"]
+    assert {r["beta"] for r in summary} == {"inf", "2.5"}
+    games = read_csv(tmp_path / "games.csv")
+    assert len(games) == 3 * len(summary)
+    assert {g["round"] for g in games} == {"1", "2", "3", "4"}
+    assert {p.name for p in tmp_path.glob("*.png")} == {
+        "rounds_beta-inf_lambda-0.9.png",
+        "rounds_beta-2.5_lambda-0.9.png",
+        "final_by_beta_lambda-0.9.png",
+    }
 
 
 def test_figure6_writes_each_robots_raw_return(tmp_path):
@@ -93,15 +130,37 @@ def test_figure6_writes_each_robots_raw_return(tmp_path):
 def test_a_config_file_runs_the_given_configurations(tmp_path):
     case = [
         {"human_values": [2, 3, 9], "robot_values": [3, 2, 6], "counts": [1, 1, 2]},
-        {"human_values": [5, 1, 8], "robot_values": [1, 5, 7], "counts": [1, 1, 1], "hypotheses": [[5, 1, 8], [8, 1, 5]]},
+        {
+            "human_values": [5, 1, 8],
+            "robot_values": [1, 5, 7],
+            "counts": [1, 1, 1],
+            "hypotheses": [[5, 1, 8], [8, 1, 5]],
+        },
     ]
     path = tmp_path / "case.json"
     path.write_text(json.dumps(case))
     out = tmp_path / "out"
-    assert simulate(out, "--config-file", str(path), "--robots", "bal,baisl", "--humans", "optimistic", "--rounds", "2") == 0
+    assert (
+        simulate(
+            out,
+            "--config-file",
+            str(path),
+            "--robots",
+            "bal,baisl",
+            "--humans",
+            "optimistic",
+            "--rounds",
+            "2",
+        )
+        == 0
+    )
     games = read_csv(out / "games.csv")
     first = next(g for g in games if g["config"] == "0")
-    assert [float(first[f"human_{t}"]) for t in ("heavy_fragile", "heavy_non_fragile", "light_fragile")] == [2, 3, 9]
+    assert [float(first[f"human_{t}"]) for t in ("heavy_fragile", "heavy_non_fragile", "light_fragile")] == [
+        2,
+        3,
+        9,
+    ]
     assert json.loads((out / "results.json").read_text())["settings"]["configs"] == 2
 
 

@@ -1,0 +1,140 @@
+"""Per-game time and per-decision latency of every registered robot.
+
+Two decluttering configurations, both under the ``paper`` preset:
+
+- *simulation*: one object of each type, 6 rounds (section 5);
+- *user study*: the pilot study's layout (``server/studies/pilot.toml``, ``[task] layout``) and its
+  3 rounds per partner.
+
+Each robot plays ``GAMES`` random configurations of each with the β = 1 optimistic human (the
+robot settings of the preset; Prag-Ped with its default lookahead). The first game of each robot
+is a warm-up and is not counted. A game's time includes building the robot (and any solution it
+precomputes), but not building the game; every ``decide`` call is timed on its own. Writes
+``benchmarks/results/robot_speed.md``.
+
+Run: ``.venv/bin/python benchmarks/robot_speed.py [GAMES]``
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import pathlib
+import platform
+import sys
+import time
+import tomllib
+from typing import Any
+
+import numpy as np
+
+from study.domains.decluttering import PRESETS, declutter_game, sample_configuration
+from study.experiments import get_experiment, robot_parameters, settings_for, shared_parameters
+from study.interaction import interact
+from study.robots.base import Decision
+from study.robots.registry import ROBOTS, make_human, make_robot
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+OUT = ROOT / "benchmarks" / "results" / "robot_speed.md"
+AUTHORS_SECONDS_PER_GAME = 0.86
+"""One core-second per 6-round BaL or BaISL game in the authors' code (the notes)."""
+
+
+@dataclasses.dataclass
+class TimedRobot:
+    """Delegates to a robot and records the wall time of each ``decide``."""
+
+    robot: Any
+    latencies: list[float]
+
+    @property
+    def name(self) -> str:
+        return str(self.robot.name)
+
+    def initial_state(self) -> Any:
+        return self.robot.initial_state()
+
+    def start_round(self, state: Any) -> Any:
+        return self.robot.start_round(state)
+
+    def decide(self, state: Any, s: int) -> Decision:
+        started = time.perf_counter()
+        decision: Decision = self.robot.decide(state, s)
+        self.latencies.append(time.perf_counter() - started)
+        return decision
+
+    def observe(self, state: Any, step: Any) -> Any:
+        return self.robot.observe(state, step)
+
+
+def user_study_layout() -> tuple[int, ...]:
+    task = tomllib.loads((ROOT / "server" / "studies" / "pilot.toml").read_text())["task"]
+    return tuple(task["layout"])
+
+
+def measure(robot_name: str, counts: tuple[int, ...], rounds: int, games: int) -> dict[str, float]:
+    preset = PRESETS["paper"]
+    settings = settings_for(
+        get_experiment("figure3"), robots=(robot_name,), humans=("optimistic",), counts=counts
+    )
+    rng = np.random.default_rng(2024)
+    game_seconds: list[float] = []
+    latencies: list[float] = []
+    for i in range(games + 1):
+        config = sample_configuration(rng, preset, counts)
+        game = declutter_game(config, preset=preset)
+        theta = config.true_hypothesis
+        human = make_human("optimistic", game, theta, beta=1.0, may_noop=preset.humans_may_noop)
+        these: list[float] = []
+        started = time.perf_counter()
+        shared = shared_parameters(game, settings)
+        robot = make_robot(robot_name, game, seed=i, **robot_parameters(robot_name, settings, 0.9, shared))
+        interact(game, theta, TimedRobot(robot, these), human, rounds=rounds, rng=np.random.default_rng(i))
+        elapsed = time.perf_counter() - started
+        if i:
+            game_seconds.append(elapsed)
+            latencies.extend(these)
+    ms = 1000 * np.array(latencies)
+    return {
+        "game_ms": 1000 * float(np.mean(game_seconds)),
+        "median_ms": float(np.median(ms)),
+        "p99_ms": float(np.percentile(ms, 99)),
+        "max_ms": float(ms.max()),
+        "decisions": float(ms.size),
+    }
+
+
+def main() -> None:
+    games = int(sys.argv[1]) if len(sys.argv) > 1 else 30
+    cases = (("simulation", (1, 1, 1), 6), ("user study", user_study_layout(), 3))
+    lines = [
+        "# Robot speed: per-game time and per-decision latency",
+        "",
+        f"Measured by `benchmarks/robot_speed.py {games}` on {platform.machine()}, "
+        f"Python {platform.python_version()}, one process, {time.strftime('%Y-%m-%d %H:%M')}, "
+        f"load average {os.getloadavg()[0]:.2f} at the start (other work on the cores inflates the tails).",
+        "Each robot plays the β = 1 optimistic human, `paper` preset (robot β 1, λ 0.9, IG weight 10);",
+        f"{games} games per robot and configuration after one warm-up game. A game's time includes",
+        "building the robot, not the game. For scale, the authors' code took about 0.86 s of one core",
+        "per 6-round BaL or BaISL game.",
+        "",
+        "| configuration | robot | rounds | ms per game | x faster than 0.86 s | decide median (ms) "
+        "| decide p99 (ms) | decide max (ms) | decisions |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for label, counts, rounds in cases:
+        for robot_name in ROBOTS:
+            m = measure(robot_name, counts, rounds, games)
+            speedup = f"{AUTHORS_SECONDS_PER_GAME * 1000 / m['game_ms']:.0f}x" if rounds == 6 else "-"
+            lines.append(
+                f"| {label} {counts} | {robot_name} | {rounds} | {m['game_ms']:.1f} | {speedup} "
+                f"| {m['median_ms']:.2f} | {m['p99_ms']:.2f} | {m['max_ms']:.2f} | {m['decisions']:.0f} |"
+            )
+            print(lines[-1], flush=True)
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    OUT.write_text("\n".join(lines) + "\n")
+    print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    main()

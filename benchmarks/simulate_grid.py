@@ -1,0 +1,71 @@
+"""Wall time of the full Figure 2 + Figure 3 decluttering grid, run by the real command.
+
+Runs ``icpl simulate --experiment figures2-3`` (100 configurations x every robot x 3 humans x
+β in {inf, 1} x 6 rounds) as a subprocess with ``--workers`` processes, then the same grid with
+one robot at a time to show where the time goes. Robots missing from the registry are left out
+and named. The machine's load average is recorded beside each time, since other work on the
+same cores slows a run down. Writes ``benchmarks/results/simulate_grid.md``.
+
+Run: ``.venv/bin/python benchmarks/simulate_grid.py [--workers W] [--preset NAME] [--no-per-robot]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import subprocess
+import tempfile
+import time
+
+from study.experiments import get_experiment
+from study.robots.registry import ROBOTS
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+OUT = ROOT / "benchmarks" / "results" / "simulate_grid.md"
+ICPL = ROOT / ".venv" / "bin" / "icpl"
+
+
+def timed_run(robots: tuple[str, ...], workers: int, preset: str) -> tuple[float, float]:
+    """Seconds of wall time of one grid run and the 1-minute load average just before it."""
+    load = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory() as out:
+        command = [str(ICPL), "simulate", "--experiment", "figures2-3", "--robots", ",".join(robots)]
+        command += ["--preset", preset, "--workers", str(workers), "--out", out, "--quiet"]
+        started = time.perf_counter()
+        subprocess.run(command, check=True, capture_output=True)
+        return time.perf_counter() - started, load
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--preset", default="paper")
+    parser.add_argument("--no-per-robot", action="store_true")
+    args = parser.parse_args()
+    experiment = get_experiment("figures2-3")
+    robots = tuple(r for r in experiment.robots if r in ROBOTS)
+    missing = [r for r in experiment.robots if r not in ROBOTS]
+    lines = [
+        "# Full Figure 2 + Figure 3 grid: wall time of `icpl simulate --experiment figures2-3`",
+        "",
+        f"{experiment.configs} configurations x {len(robots)} robots x {len(experiment.humans)} humans x "
+        f"{len(experiment.betas)} β x {experiment.rounds} rounds, preset `{args.preset}`, "
+        f"{args.workers} workers on {os.cpu_count()} cores, {time.strftime('%Y-%m-%d %H:%M')}.",
+        "Measured by `benchmarks/simulate_grid.py` (the command as a subprocess, writing its files).",
+    ]
+    if missing:
+        lines.append(f"Not in the registry at the time, so not run: {', '.join(missing)}.")
+    lines += ["", "| robots | wall time (s) | load average before |", "|---|---|---|"]
+    runs = [robots] + ([] if args.no_per_robot else [(r,) for r in robots])
+    for subset in runs:
+        seconds, load = timed_run(subset, args.workers, args.preset)
+        lines.append(f"| {','.join(subset)} | {seconds:.1f} | {load:.2f} |")
+        print(lines[-1], flush=True)
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    OUT.write_text("\n".join(lines) + "\n")
+    print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    main()
