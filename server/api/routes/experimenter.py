@@ -26,7 +26,7 @@ def experimenter(
     "/participants",
     response_model=list[ParticipantSummary],
     dependencies=[Depends(experimenter)],
-    responses=responses(401, 422),
+    responses=responses(401, 422, 503),
 )
 def participants(
     session: ReadSession,

@@ -45,7 +45,7 @@ def participant_page(token: Token, request: Request) -> Response:
     return HTMLResponse(_PLACEHOLDER)
 
 
-@router.get("/api/health", response_model=Health)
+@router.get("/api/health", response_model=Health, responses=responses(503))
 def health(study: CurrentStudy, session: ReadSession) -> Health:
     """The server answers and its database is reachable."""
     session.connection()

@@ -38,7 +38,7 @@ def join(request: JoinIn, study: CurrentStudy, session: WriteSession) -> JoinedV
     return JoinedView(token=token, url=f"/p/{token}", view=views.participant_view(session, ctx))
 
 
-@router.get("/{token}", response_model=ParticipantView, responses=responses(404, 422))
+@router.get("/{token}", response_model=ParticipantView, responses=responses(404, 422, 503))
 def read(ctx: ReadParticipant, session: ReadSession) -> ParticipantView:
     """Everything the page needs to render the participant's current stage (a reload resumes here)."""
     return views.participant_view(session, ctx)
