@@ -1,0 +1,109 @@
+// One block of the game (a training task or a robot partner), step by step: the participant
+// chooses, the choice locks, the step is sent (with a retry that never applies it twice), both
+// choices are revealed together, and the next step opens; cards say what comes next.
+
+import { persist } from "../connection.js";
+import { h } from "../dom.js";
+import { blockIntro, roundOver, showCard } from "./cards.js";
+import { actionName, explainStep, whoCleared } from "./explain.js";
+import { createPanel } from "./panel.js";
+import { createScene } from "./scene.js";
+
+function heading(task) {
+  return task.kind === "training" ? task.title : `Playing with ${task.partner_label}`;
+}
+
+/** The game page for a view whose stage is "training" or "play". */
+export function renderGame(view, session) {
+  let task = view.task;
+  const types = task.object_types;
+  const scene = createScene(task);
+  const panel = createPanel(task);
+  const status = h("p.status", { role: "status" });
+  const outcome = h("div.outcome-lines");
+  const outcomeBox = h("section.outcome", { "aria-live": "polite" }, h("h2", { text: "Last step" }), outcome);
+  const root = h(
+    "section.page.game",
+    { dataset: { state: "starting", block: String(task.block), seq: String(task.open_step) } },
+    h("div.game-main", {}, h("h1", { text: heading(task) }), status, scene.element, outcomeBox),
+    panel.element,
+  );
+  let shownAt = 0;
+
+  const setState = (state) => {
+    root.dataset.state = state;
+  };
+
+  const explain = (result) => explainStep(result, types, task.partner_label, task.rules.contested);
+
+  function showOutcome(result) {
+    const explanation = result ? explain(result) : { lines: ["Nothing has happened yet in this round."], heavyAlone: false };
+    outcome.replaceChildren(...explanation.lines.map((line) => h("p", { text: line })));
+    outcomeBox.classList.toggle("heavy-alone", explanation.heavyAlone);
+    return explanation;
+  }
+
+  function choosable() {
+    root.dataset.seq = String(task.open_step);
+    status.textContent = "Your turn: click the object you want to clear, or wait this step.";
+    setState("choosing");
+    shownAt = performance.now();
+    scene.enable(task.actions, choose);
+  }
+
+  async function choose(action, button) {
+    const responseTime = Math.round(performance.now() - shownAt);
+    setState("locked");
+    scene.lock(action, button);
+    status.textContent = `Your choice is locked in: ${actionName(types, action)}. Revealing both choices\u2026`;
+    let answer;
+    try {
+      answer = await persist(() => session.api.step(task.open_step, action, responseTime));
+    } catch (error) {
+      await session.recover(error);
+      return;
+    }
+    const { result, view: next } = answer;
+    setState("revealing");
+    status.textContent = "Both choices are revealed: the arms move.";
+    await scene.reveal(result, whoCleared(result, types, task.rules.contested));
+    showOutcome(result);
+    if (result.round_over) {
+      scene.update(result.counts_after);
+      panel.setScore(task.score + result.rewards.team);
+      status.textContent = result.cleared ? "The table is clear." : "This round is over.";
+      setState("card");
+      await showCard(root, roundOver(task, result, [...task.round_scores, task.score + result.rewards.team], next));
+    }
+    continueWith(next, result.round_over);
+  }
+
+  function continueWith(next, afterCard) {
+    if (!next.task || next.task.block !== task.block) {
+      session.show(next);
+      return;
+    }
+    const sameRound = next.task.round === task.round;
+    task = next.task;
+    scene.update(task.object_types.map((type) => type.remaining));
+    panel.update(task);
+    if (!sameRound) showOutcome(null);
+    choosable();
+    if (afterCard) scene.focusFirstChoice();
+  }
+
+  async function start() {
+    const last = task.last_step;
+    showOutcome(last && !(last.round_over && task.step === 0) ? last : null);
+    setState("card");
+    let card = null;
+    if (task.round === 0 && task.step === 0 && !last) card = blockIntro(view);
+    else if (last?.round_over && task.step === 0) card = roundOver(task, last, task.round_scores, view);
+    if (card) await showCard(root, card);
+    choosable();
+    if (card) scene.focusFirstChoice();
+  }
+
+  start();
+  return root;
+}
