@@ -9,6 +9,7 @@ from study.game import ICPLGame
 from study.humans import Human, expected_reward_human, optimistic_human, pedagogic_human
 from study.robots.base import Robot
 from study.robots.bayesian import baisl, bal
+from study.robots.maxent import maxent
 from study.robots.pragped import pragped
 
 RobotFactory = Callable[..., Robot[Any]]
@@ -18,6 +19,7 @@ ROBOTS: dict[str, RobotFactory] = {
     "bal": bal,
     "baisl": baisl,
     "pragped": pragped,
+    "maxent": maxent,
 }
 """Robot name -> factory ``(game, *, seed, **parameters) -> Robot``."""
 

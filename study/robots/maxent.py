@@ -1,0 +1,416 @@
+"""MaxEnt IRL over joint actions (Ziebart et al. 2008), the paper's baseline (§5; §9.3.2, item 4).
+
+The robot fits one reward ``f(s, a_r, a_h, s') = w · φ[s, a_r, a_h, s']`` over the game's
+``reward_features`` to every joint trajectory observed so far, each round one demonstration of a
+single soft-optimal *team*. It knows nothing of the task / robot / human decomposition and never
+reads ``R_task``, ``R_robot`` or ``R_human``. It plans with the learned expected reward
+``Σ_s' T f`` by backward induction (Eq. 5, ``study.planning``) and acts by
+``π_r*(s) = argmax_{a_r} Σ_{a_h} Q(s, a_r, a_h; f)`` (§9.3.2, item 4).
+
+Index convention (as in ``study.planning``): ``t`` steps of the round have been taken, ``H`` is
+``game.horizon``, and ``a = (a_r, a_h)`` is a joint action.
+
+- ``phi[s, a_r, a_h, f] = Σ_s' T(s'|s, a) φ[s, a, s', f]``, zero from terminal states.
+- The soft backup, Ziebart et al. 2008, Algorithm 1, backward pass, in log space
+  (``V = log Z``; Ziebart 2010, Eqs. 9.1-9.3): ``Q[t, s, a] = w · phi[s, a] + Σ_s' T V[t + 1, s']``,
+  ``V[t, s] = log Σ_{a ∈ A(s)} exp Q[t, s, a]``, with ``V[H] = 0`` and ``V[t, s] = 0`` at terminal
+  ``s``: the round is over there, so ending early earns no entropy bonus.
+- ``π[t, s, a] = exp(Q[t, s, a] - V[t, s])`` over the available joint actions (Algorithm 1, step
+  3); zero at terminal states, where nobody acts.
+- ``D[t, s, a]``: the expected number of times the team takes ``a`` in ``s`` after ``t`` steps
+  (Algorithm 1, forward pass); summed, the expected number of steps of a round.
+
+For deterministic ``T`` (decluttering) the policy telescopes to the path distribution
+``P(τ) = exp(w · f_τ) / Z`` of Ziebart et al. 2008, Eq. 1. The model is undiscounted like
+Ziebart's finite-horizon paths; the planner uses ``game.gamma`` as §9.3.2 does.
+
+Fitting maximises ``(1/N) [Σ_d g_d(w) - (l2 / 2) ||w||²]`` over the ``N`` rounds observed, with
+``g_d(w) = w · f_d + V[k_d, s_{k_d}] - V[0, s_0]`` for a round of ``k_d`` steps from ``s_0`` to
+``s_{k_d}`` with feature counts ``f_d``: the log-likelihood of the round's joint actions for
+deterministic ``T`` (the MaxEnt dual in general). A round that ended (terminal or horizon) has
+``V[k_d, s_{k_d}] = 0``; a round cut short by the caller keeps the term, so its observed prefix is
+not mistaken for a whole round. The gradient is ``f̃ - Σ D · phi`` (Ziebart et al. 2008, the
+gradient of the demonstration likelihood, ``f̃ - Σ_s D_s f_s``), where the forward pass starts one
+unit of mass at each round's first state and removes one at each cut round's last state. The
+objective is concave; ``l2`` is the precision of a Gaussian prior on ``w`` whose weight fades as
+rounds accumulate, and keeps the weights finite when few rounds make the plain maximum infinite.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from study.choice import tied_best
+from study.game import FloatArray, ICPLGame
+from study.planning import backward_induction
+from study.robots.base import Decision, RoundClock, Step, tie_break_rng
+
+MAX_HALVINGS = 20
+"""How often a gradient step may be halved before the ascent counts as converged."""
+
+Demonstration = Sequence[Step]
+"""The steps of one round in order, from its first state."""
+
+
+@dataclass(frozen=True, eq=False)
+class SoftSolution:
+    """The soft values of a reward: ``Q[t, s, a_r, a_h]``, ``V[t, s]`` (``t ≤ H``) and ``π[t, s, a]``."""
+
+    Q: FloatArray
+    V: FloatArray
+    policy: FloatArray
+
+
+def expected_features(game: ICPLGame) -> FloatArray:
+    """``phi[s, a_r, a_h, f] = Σ_s' T(s'|s, a) φ[s, a, s', f]``, zero from terminal states.
+
+    Raises:
+        ValueError: if the game has no ``reward_features``.
+    """
+    if game.reward_features is None:
+        raise ValueError(f"game {game.name!r} has no reward_features for MaxEnt IRL to learn over")
+    phi = np.einsum("sabt,sabtf->sabf", game.T, game.reward_features)
+    phi[game.terminal] = 0.0
+    return np.asarray(phi)
+
+
+def soft_backward(game: ICPLGame, reward: FloatArray) -> SoftSolution:
+    """The soft (log-sum-exp) finite-horizon backup over joint actions (Algorithm 1, backward pass).
+
+    Args:
+        game: the game whose ``T``, ``available_joint``, ``terminal`` and ``horizon`` are used.
+        reward: ``r[s, a_r, a_h]``, the expected reward of each joint action.
+
+    Returns:
+        ``Q`` (``-inf`` where unavailable), ``V`` with ``V[H] = 0`` and ``V[t, terminal] = 0``,
+        and the soft policy ``π``.
+    """
+    shape = game.available_joint.shape
+    if reward.shape != shape:
+        raise ValueError(f"reward must have shape {shape}, got {reward.shape}")
+    H, S = game.horizon, game.n_states
+    joint = shape[1] * shape[2]
+    T = game.T.reshape(S * joint, S)
+    masked = np.where(game.available_joint, reward, -np.inf).reshape(S, joint)
+    Q = np.empty((H, S, joint))
+    V = np.zeros((H + 1, S))
+    policy = np.empty_like(Q)
+    for t in range(H - 1, -1, -1):
+        Q[t] = masked + (T @ V[t + 1]).reshape(S, joint)
+        best = Q[t].max(axis=1, keepdims=True)
+        weights = np.exp(Q[t] - best)
+        total = weights.sum(axis=1, keepdims=True)
+        V[t] = np.where(game.terminal, 0.0, (best + np.log(total))[:, 0])
+        policy[t] = weights / total
+    policy[:, game.terminal] = 0.0
+    return SoftSolution(Q.reshape(H, *shape), V, policy.reshape(H, *shape))
+
+
+def visitation(game: ICPLGame, policy: FloatArray, sources: FloatArray) -> FloatArray:
+    """The forward pass: joint-action occupancies ``D[t, s, a_r, a_h]`` (Algorithm 1, steps 4-6).
+
+    Args:
+        game: the game whose transition ``T`` moves the mass.
+        policy: ``π[t, s, a_r, a_h]``, zero at terminal states (so mass stops there).
+        sources: ``sources[t, s]``, mass entering in ``s`` after ``t`` steps (the initial-state
+            distribution in row 0); negative mass subtracts the continuation from that point.
+
+    Returns:
+        ``D`` with ``D[t, s, a] = d_t(s) π[t, s, a]``, ``d_0 = sources[0]`` and
+        ``d_{t+1}(s') = Σ_{s, a} D[t, s, a] T(s'|s, a) + sources[t + 1, s']``.
+    """
+    H = game.horizon
+    if sources.shape != (H, game.n_states):
+        raise ValueError(f"sources must have shape {(H, game.n_states)}, got {sources.shape}")
+    S = game.n_states
+    flat = policy.reshape(H, S, -1)
+    T = game.T.reshape(-1, S)
+    D = np.empty_like(flat)
+    mass = sources[0]
+    for t in range(H):
+        D[t] = mass[:, None] * flat[t]
+        if t + 1 < H:
+            mass = D[t].reshape(-1) @ T + sources[t + 1]
+    return D.reshape(policy.shape)
+
+
+@dataclass(frozen=True, eq=False)
+class DemonstrationStatistics:
+    """What the MaxEnt objective needs of the observed rounds.
+
+    Attributes:
+        counts: ``Σ_d f_d``, the summed empirical feature counts ``φ[s_t, a_t, s_{t+1}]``.
+        sources: ``+1`` at ``(0, s_0)`` of every round, ``-1`` at ``(k, s_k)`` of every round cut
+            short after ``k < H`` steps in a non-terminal state.
+        n_rounds: ``N``, the number of non-empty rounds.
+    """
+
+    counts: FloatArray
+    sources: FloatArray
+    n_rounds: int
+
+
+def demonstration_statistics(game: ICPLGame, rounds: Sequence[Demonstration]) -> DemonstrationStatistics:
+    """Empirical feature counts and forward-pass sources of the observed rounds; empty rounds are skipped."""
+    features = game.reward_features
+    if features is None:
+        raise ValueError(f"game {game.name!r} has no reward_features for MaxEnt IRL to learn over")
+    counts = np.zeros(features.shape[-1])
+    sources = np.zeros((game.horizon, game.n_states))
+    n_rounds = 0
+    for steps in rounds:
+        if not steps:
+            continue
+        if len(steps) > game.horizon:
+            raise ValueError(f"a round has {len(steps)} steps, more than the horizon of {game.horizon}")
+        n_rounds += 1
+        sources[0, steps[0].state] += 1.0
+        for step in steps:
+            counts += features[step.state, step.robot_action, step.human_action, step.next_state]
+        last, k = steps[-1].next_state, len(steps)
+        if k < game.horizon and not game.terminal[last]:
+            sources[k, last] -= 1.0
+    return DemonstrationStatistics(counts, sources, n_rounds)
+
+
+def objective(
+    game: ICPLGame, phi: FloatArray, stats: DemonstrationStatistics, weights: FloatArray, *, l2: float
+) -> tuple[float, FloatArray]:
+    """The regularised MaxEnt objective per round and its gradient ``(f̃ - Σ D · phi - l2 w) / N``.
+
+    Args:
+        game: the game.
+        phi: ``expected_features(game)``.
+        stats: ``demonstration_statistics`` of the observed rounds (``n_rounds > 0``).
+        weights: ``w``.
+        l2: the prior precision.
+    """
+    if stats.n_rounds == 0:
+        raise ValueError("the objective needs at least one observed round")
+    solution = soft_backward(game, phi @ weights)
+    V = solution.V[: game.horizon]
+    value = float(weights @ stats.counts - np.sum(stats.sources * V) - 0.5 * l2 * weights @ weights)
+    D = visitation(game, solution.policy, stats.sources)
+    expected = D.sum(axis=0).reshape(-1) @ phi.reshape(-1, phi.shape[-1])
+    gradient = stats.counts - expected - l2 * weights
+    return value / stats.n_rounds, gradient / stats.n_rounds
+
+
+def fit_weights(
+    game: ICPLGame,
+    rounds: Sequence[Demonstration],
+    *,
+    learning_rate: float,
+    iterations: int,
+    l2: float,
+) -> FloatArray:
+    """The weights ``maximise`` finds for the observed ``rounds``; zero when no round has a step."""
+    return maximise(
+        game,
+        demonstration_statistics(game, rounds),
+        learning_rate=learning_rate,
+        iterations=iterations,
+        l2=l2,
+    )
+
+
+def maximise(
+    game: ICPLGame,
+    stats: DemonstrationStatistics,
+    *,
+    learning_rate: float,
+    iterations: int,
+    l2: float,
+) -> FloatArray:
+    """Gradient ascent on the MaxEnt objective from ``w = 0``: ``w ← w + η ∇``, ``iterations`` times.
+
+    Each step tries ``η = learning_rate`` and halves it (at most ``MAX_HALVINGS`` times) while the
+    step would lower the objective, so the ascent is monotone whatever the features' scale; when
+    no halved step ascends either, the weights are at the maximum to numerical precision and the
+    ascent stops early. Starting from zero every time makes the weights a function of the
+    statistics alone; with no observed round they stay zero.
+    """
+    check_parameters(learning_rate, iterations, l2)
+    phi = expected_features(game)
+    weights = np.zeros(phi.shape[-1])
+    if stats.n_rounds == 0:
+        return weights
+    value, gradient = objective(game, phi, stats, weights, l2=l2)
+    for _ in range(iterations):
+        step = learning_rate
+        for _ in range(MAX_HALVINGS + 1):
+            candidate = weights + step * gradient
+            candidate_value, candidate_gradient = objective(game, phi, stats, candidate, l2=l2)
+            if candidate_value >= value:
+                break
+            step /= 2
+        else:
+            break
+        weights, value, gradient = candidate, candidate_value, candidate_gradient
+    return weights
+
+
+def check_parameters(learning_rate: float, iterations: int, l2: float) -> None:
+    """Raise ``ValueError`` unless ``η > 0`` is finite, ``iterations ≥ 1`` and ``l2 ≥ 0`` is finite."""
+    if not (learning_rate > 0 and np.isfinite(learning_rate)):
+        raise ValueError(f"learning_rate must be positive and finite, got {learning_rate}")
+    if isinstance(iterations, bool) or not isinstance(iterations, int | np.integer) or iterations < 1:
+        raise ValueError(f"iterations must be a positive integer, got {iterations!r}")
+    if not (l2 >= 0 and np.isfinite(l2)):
+        raise ValueError(f"l2 must be finite and non-negative, got {l2}")
+
+
+@dataclass(frozen=True, eq=False)
+class MaxEntState:
+    """The MaxEnt robot's state: where it is, what it saw, and the weights fitted to it.
+
+    Attributes:
+        clock: the round and step the robot is at.
+        rounds: the observed steps of every round so far, the current one last.
+        weights: ``w`` of the learned reward ``f = w · φ``, fitted to the rounds that ended.
+    """
+
+    clock: RoundClock
+    rounds: tuple[tuple[Step, ...], ...]
+    weights: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class MaxEntLearner:
+    """The MaxEnt IRL baseline robot (§5 "Baselines"; §9.3.2, item 4).
+
+    It refits ``w`` from zero on all rounds so far whenever a round ends: in ``observe`` when the
+    step reaches a terminal state or the horizon, or in ``start_round`` when the previous round
+    was cut short (its observed prefix then counts as such). Within a round the weights are
+    fixed, so a decision costs two backward passes and replaying the observed steps refits
+    once per round. Before any round has ended ``w = 0``: every available robot action scores
+    0, and the robot picks uniformly among them by its tie-breaking generator (No-Op included),
+    which is why MaxEnt starts low (§6: "it relies on successful demonstrations").
+
+    Args:
+        game: the ICPL game; it must have ``reward_features``.
+        learning_rate: the step ``η`` tried first in each ascent step (halved if it overshoots).
+            The default 0.1 is about the largest step that needs no halving on decluttering,
+            where the step count's variance sets the curvature.
+        iterations: gradient steps per fit. With the default 200 the fitted objective (per
+            round) came within about ``2e-3`` of its maximum on the decluttering games of up to 27
+            states we checked, at about 1 ms a step there.
+        l2: the precision of the Gaussian prior on ``w`` (0 for none). One round rarely has a
+            finite maximum-likelihood ``w``; the default 0.1 (prior s.d. about 3, the scale of a
+            per-object reward) keeps the fit finite and fast to converge, and its weight falls
+            as ``1/N`` with the rounds observed.
+        seed: seeds the tie-breaking among equally scored actions.
+        name: how the robot is labelled in results.
+    """
+
+    game: ICPLGame
+    learning_rate: float = 0.1
+    iterations: int = 200
+    l2: float = 0.1
+    seed: int = 0
+    name: str = "MaxEnt"
+
+    def __post_init__(self) -> None:
+        check_parameters(self.learning_rate, self.iterations, self.l2)
+        if self.seed < 0:
+            raise ValueError(f"seed must be non-negative, got {self.seed}")
+        expected_features(self.game)
+
+    @cached_property
+    def phi(self) -> FloatArray:
+        """``phi[s, a_r, a_h, f]``, the expected features of every joint action."""
+        return expected_features(self.game)
+
+    def reward(self, weights: FloatArray) -> FloatArray:
+        """The learned expected reward ``Σ_s' T f = phi · w`` as ``[s, a_r, a_h]``."""
+        return np.asarray(self.phi @ weights)
+
+    def initial_state(self) -> MaxEntState:
+        """No rounds and ``w = 0``, before the first round."""
+        weights = np.zeros(self.phi.shape[-1])
+        weights.setflags(write=False)
+        return MaxEntState(RoundClock(), (), weights)
+
+    def start_round(self, state: MaxEntState) -> MaxEntState:
+        """Open a new round, first refitting if the previous one was cut short."""
+        weights = state.weights
+        if state.rounds and state.rounds[-1] and not self._ended(state.rounds[-1]):
+            weights = self._fit(state.rounds)
+        return MaxEntState(state.clock.next_round(), (*state.rounds, ()), weights)
+
+    def observe(self, state: MaxEntState, step: Step) -> MaxEntState:
+        """Record the joint step; refit on all rounds so far if it ends the round."""
+        if state.clock.round_index < 0:
+            raise ValueError("start_round must be called before observe")
+        self._check_step(state.rounds[-1], step)
+        current = (*state.rounds[-1], step)
+        rounds = (*state.rounds[:-1], current)
+        weights = self._fit(rounds) if self._ended(current) else state.weights
+        return MaxEntState(state.clock.next_step(), rounds, weights)
+
+    def decide(self, state: MaxEntState, s: int) -> Decision:
+        """``a_r = argmax_{a_r} Σ_{a_h} Q(s, a_r, a_h; f)`` (§9.3.2, item 4), ties broken by the clock.
+
+        ``predicted_human`` is the human marginal ``Σ_{a_r} π[t, s, a_r, a_h]`` of the model's
+        soft joint policy. Even at ``w = 0`` it is not uniform: MaxEnt spreads probability over
+        whole rounds, so actions that keep more of the round open get more of it.
+        """
+        game = self.game
+        game.check_state(s)
+        clock = state.clock
+        if clock.round_index < 0:
+            raise ValueError("start_round must be called before decide")
+        if not 0 <= clock.step_index < game.horizon:
+            raise ValueError(f"step {clock.step_index} is past the round's horizon of {game.horizon} steps")
+        reward = self.reward(state.weights)
+        Q = backward_induction(game, reward, gamma=game.gamma)[clock.step_index, s]
+        summed = np.where(game.available_human[s], Q, 0.0).sum(axis=1)
+        scores = np.where(game.available_robot[s], summed, -np.inf)
+        best = tied_best(scores)
+        action = int(best[0] if best.size == 1 else tie_break_rng(self.seed, clock).choice(best))
+        soft = soft_backward(game, reward).policy[clock.step_index, s]
+        return Decision(action=action, scores=scores, predicted_human=soft.sum(axis=0))
+
+    def _fit(self, rounds: Sequence[Demonstration]) -> FloatArray:
+        weights = fit_weights(
+            self.game, rounds, learning_rate=self.learning_rate, iterations=self.iterations, l2=self.l2
+        )
+        weights.setflags(write=False)
+        return weights
+
+    def _ended(self, steps: Demonstration) -> bool:
+        return len(steps) >= self.game.horizon or bool(self.game.terminal[steps[-1].next_state])
+
+    def _check_step(self, steps: Demonstration, step: Step) -> None:
+        game = self.game
+        game.check_state(step.state)
+        game.check_state(step.next_state)
+        if steps and self._ended(steps):
+            raise ValueError("the round has ended; call start_round before observing more steps")
+        if steps and step.state != steps[-1].next_state:
+            raise ValueError(f"step from state {step.state} does not follow state {steps[-1].next_state}")
+        if not (
+            0 <= step.robot_action < game.n_robot_actions
+            and 0 <= step.human_action < game.n_human_actions
+            and game.available_joint[step.state, step.robot_action, step.human_action]
+        ):
+            joint = (step.robot_action, step.human_action)
+            raise ValueError(f"joint action {joint} is not available in state {step.state}")
+        if game.T[step.state, step.robot_action, step.human_action, step.next_state] <= 0:
+            raise ValueError(f"step {step} is impossible under the game's transition T")
+
+
+def maxent(
+    game: ICPLGame,
+    *,
+    learning_rate: float = 0.1,
+    iterations: int = 200,
+    l2: float = 0.1,
+    seed: int = 0,
+) -> MaxEntLearner:
+    """The MaxEnt IRL baseline robot; see ``MaxEntLearner`` for the parameters and their defaults."""
+    return MaxEntLearner(game, learning_rate, iterations, l2, seed, "MaxEnt")

@@ -1,0 +1,467 @@
+import dataclasses
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from study.domains.decluttering import (
+    PAPER_TYPES,
+    PRESETS,
+    DeclutterConfig,
+    declutter_game,
+    dishwasher_game,
+    distinct_permutations,
+    sample_configuration,
+)
+from study.humans import expected_reward_human, optimistic_human
+from study.interaction import interact
+from study.robots.base import RoundClock, Step
+from study.robots.bayesian import bal
+from study.robots.maxent import (
+    DemonstrationStatistics,
+    demonstration_statistics,
+    expected_features,
+    fit_weights,
+    maxent,
+    maximise,
+    objective,
+    soft_backward,
+    visitation,
+)
+from study.robots.registry import make_robot
+from tests.strategies import declutter_cases
+
+# Features of the paper's three types: robot removed (hf, hn, lf), human removed (hf, hn, lf), step.
+HEAVY_PAIRS = ((0, 3), (1, 4))
+
+
+def small_game(horizon=6, contested="robot"):
+    preset = dataclasses.replace(PRESETS["paper"], horizon=horizon, contested=contested)
+    values = (3.0, 5.0, 8.0)
+    config = DeclutterConfig(values, (5.0, 8.0, 3.0), (1, 1, 1), distinct_permutations(values))
+    return declutter_game(config, preset=preset)
+
+
+def start_sources(game, n=1):
+    sources = np.zeros((game.horizon, game.n_states))
+    sources[0, game.initial_state] = n
+    return sources
+
+
+def model_counts(game, weights):
+    """Expected feature counts of one round from the initial state under the soft policy of ``weights``."""
+    phi = expected_features(game)
+    D = visitation(game, soft_backward(game, phi @ weights).policy, start_sources(game))
+    return np.einsum("tsab,sabf->f", D, phi)
+
+
+def enumerate_paths(game, policy):
+    """Every round the soft policy can play, by brute force: (probability, feature counts, steps)."""
+    features = game.reward_features
+    paths = []
+
+    def extend(t, s, probability, counts):
+        if t == game.horizon or game.terminal[s]:
+            paths.append((probability, counts, t))
+            return
+        for a_r, a_h in zip(*np.nonzero(game.available_joint[s]), strict=True):
+            for s2 in np.flatnonzero(game.T[s, a_r, a_h]):
+                p = probability * policy[t, s, a_r, a_h] * game.T[s, a_r, a_h, s2]
+                extend(t + 1, s2, p, counts + features[s, a_r, a_h, s2])
+
+    extend(0, game.initial_state, 1.0, np.zeros(features.shape[-1]))
+    return paths
+
+
+def sample_rounds(game, policy, rng, n):
+    """Joint trajectories drawn from a soft joint policy ``π[t, s, a_r, a_h]``."""
+    flat = policy.reshape(game.horizon, game.n_states, -1)
+    rounds = []
+    for _ in range(n):
+        s, steps = game.initial_state, []
+        for t in range(game.horizon):
+            if game.terminal[s]:
+                break
+            a_r, a_h = divmod(int(rng.choice(flat.shape[2], p=flat[t, s])), game.n_human_actions)
+            s2 = int(rng.choice(game.n_states, p=game.T[s, a_r, a_h]))
+            steps.append(Step(s, a_r, a_h, s2))
+            s = s2
+        rounds.append(tuple(steps))
+    return rounds
+
+
+def random_weights(game, rng, scale=1.0):
+    return rng.normal(scale=scale, size=len(game.feature_names))
+
+
+# -- the soft value function and the forward pass ---------------------------------------------------
+
+
+@given(declutter_cases(horizon=4), st.integers(0, 2**31 - 1))
+def test_soft_policy_is_a_distribution_over_available_joint_actions(case, seed):
+    game, *_ = case
+    solution = soft_backward(
+        game, expected_features(game) @ random_weights(game, np.random.default_rng(seed))
+    )
+    live = ~game.terminal
+    assert np.allclose(solution.policy.sum(axis=(2, 3))[:, live], 1.0)
+    assert np.all(solution.policy[:, ~game.available_joint] == 0)
+    assert np.all(solution.policy[:, game.terminal] == 0)
+    assert np.all(solution.V[game.horizon] == 0) and np.all(solution.V[:, game.terminal] == 0)
+    # A soft maximum is at least the hard one, and at most it plus log |A(s)|.
+    best = solution.Q.max(axis=(2, 3))
+    n_joint = game.available_joint.sum(axis=(1, 2))
+    assert np.all(solution.V[:-1, live] >= best[:, live] - 1e-9)
+    assert np.all(solution.V[:-1, live] <= best[:, live] + np.log(n_joint[live]) + 1e-9)
+
+
+@given(declutter_cases(max_types=2, horizon=3), st.integers(0, 2**31 - 1))
+def test_forward_pass_matches_brute_force_enumeration_of_rounds(case, seed):
+    game, *_ = case
+    weights = random_weights(game, np.random.default_rng(seed))
+    phi = expected_features(game)
+    policy = soft_backward(game, phi @ weights).policy
+    D = visitation(game, policy, start_sources(game))
+    paths = enumerate_paths(game, policy)
+    probability = np.array([p for p, _, _ in paths])
+    counts = np.array([c for _, c, _ in paths])
+    steps = np.array([k for _, _, k in paths])
+    assert probability.sum() == pytest.approx(1.0)
+    # The occupancy measure sums to the expected number of steps taken ...
+    assert D.sum() == pytest.approx(probability @ steps)
+    assert np.all(D.sum(axis=(1, 2, 3)) <= 1 + 1e-12)
+    # ... and its expected feature counts are those of the enumerated rounds.
+    assert np.allclose(np.einsum("tsab,sabf->f", D, phi), probability @ counts)
+    # Deterministic T: the policy gives the paths P(τ) ∝ exp(w · f_τ) (Ziebart et al. 2008, Eq. 1).
+    log_ratio = np.log(probability[probability > 0]) - counts[probability > 0] @ weights
+    assert np.ptp(log_ratio) < 1e-9
+
+
+def test_occupancy_sums_to_the_horizon_when_the_round_cannot_end_early():
+    game = small_game(horizon=2)  # two heavy objects and a light one cannot all go in two steps
+    D = visitation(
+        game, soft_backward(game, np.zeros(game.available_joint.shape)).policy, start_sources(game)
+    )
+    assert D.sum() == pytest.approx(2.0)
+    assert D[0].sum() == pytest.approx(1.0)
+
+
+@given(st.integers(0, 2**31 - 1), st.booleans())
+@settings(max_examples=15)
+def test_gradient_is_the_derivative_of_the_objective(seed, cut_short):
+    game = small_game(horizon=5)
+    rng = np.random.default_rng(seed)
+    rounds = sample_rounds(game, soft_backward(game, np.zeros(game.available_joint.shape)).policy, rng, 3)
+    if cut_short and len(rounds[-1]) > 1:
+        rounds[-1] = rounds[-1][:-1]
+    phi = expected_features(game)
+    stats = demonstration_statistics(game, rounds)
+    weights = random_weights(game, rng)
+    _, gradient = objective(game, phi, stats, weights, l2=0.3)
+    eps = 1e-6
+    for f in range(len(weights)):
+        bump = np.eye(len(weights))[f] * eps
+        up, _ = objective(game, phi, stats, weights + bump, l2=0.3)
+        down, _ = objective(game, phi, stats, weights - bump, l2=0.3)
+        assert gradient[f] == pytest.approx((up - down) / (2 * eps), abs=1e-5)
+
+
+def test_a_cut_round_counts_as_a_prefix_not_as_a_whole_round():
+    game = small_game()
+    s0 = game.initial_state
+    noop = game.robot_noop
+    stats = demonstration_statistics(game, [(Step(s0, noop, noop, s0),)])
+    assert stats.sources[0, s0] == 1 and stats.sources[1, s0] == -1
+    assert stats.counts[game.feature_names.index("step")] == 1
+    # One observed No-Op says nothing about what follows it; as a whole round it would say "stop".
+    assert model_counts(game, np.zeros(7))[-1] > 1
+    phi = expected_features(game)
+    _, gradient = objective(game, phi, stats, np.zeros(7), l2=0.0)
+    _, as_whole = objective(
+        game, phi, DemonstrationStatistics(stats.counts, start_sources(game), 1), np.zeros(7), l2=0.0
+    )
+    assert gradient[-1] > as_whole[-1]
+
+
+# -- fitting ---------------------------------------------------------------------------------------
+
+
+def test_exact_feature_expectations_recover_the_reward_up_to_its_identifiable_part():
+    game = small_game()
+    w_true = np.array([0.8, -0.3, 0.5, 0.2, 0.9, 1.2, -0.6])
+    stats = DemonstrationStatistics(model_counts(game, w_true), start_sources(game), 1)
+    w = maximise(game, stats, learning_rate=1.0, iterations=3000, l2=0.0)
+    phi = expected_features(game)
+    assert np.allclose(
+        soft_backward(game, phi @ w).policy, soft_backward(game, phi @ w_true).policy, atol=1e-6
+    )
+    # A heavy object moves only when both agents take it: only the sum of its two weights is identified.
+    for robot, human in HEAVY_PAIRS:
+        assert w[robot] + w[human] == pytest.approx(w_true[robot] + w_true[human], abs=1e-5)
+    assert np.allclose(w[[2, 5, 6]], w_true[[2, 5, 6]], atol=1e-5)
+
+
+def test_fitted_model_matches_the_empirical_feature_expectations_of_sampled_demonstrations():
+    game = small_game()
+    w_true = np.array([0.8, -0.3, 0.5, 0.2, 0.9, 1.2, -0.6])
+    true_policy = soft_backward(game, expected_features(game) @ w_true).policy
+    rounds = sample_rounds(game, true_policy, np.random.default_rng(0), 400)
+    stats = demonstration_statistics(game, rounds)
+    w = fit_weights(game, rounds, learning_rate=1.0, iterations=3000, l2=0.0)
+    # The MaxEnt fixed point: the model's expected counts are the demonstrations' mean counts.
+    assert np.allclose(model_counts(game, w), stats.counts / stats.n_rounds, atol=1e-5)
+    # The sample is not the truth, but the recovered soft policy is close to the true one.
+    learned_policy = soft_backward(game, expected_features(game) @ w).policy
+    s0 = game.initial_state
+    assert 0.5 * np.abs(learned_policy[0, s0] - true_policy[0, s0]).sum() < 0.05
+
+
+def test_the_ascent_never_lowers_the_objective():
+    game = small_game()
+    rounds = sample_rounds(
+        game, soft_backward(game, np.zeros(game.available_joint.shape)).policy, np.random.default_rng(1), 2
+    )
+    phi = expected_features(game)
+    stats = demonstration_statistics(game, rounds)
+    values = [
+        objective(game, phi, stats, maximise(game, stats, learning_rate=5.0, iterations=k, l2=0.1), l2=0.1)[0]
+        for k in (1, 2, 5, 20, 100)
+    ]
+    assert values[0] > objective(game, phi, stats, np.zeros(7), l2=0.1)[0]
+    assert all(later >= earlier for earlier, later in itertools.pairwise(values))
+
+
+def test_no_demonstrations_leave_the_weights_at_zero():
+    game = small_game()
+    assert np.all(fit_weights(game, [(), ()], learning_rate=0.1, iterations=5, l2=0.1) == 0)
+
+
+# -- the robot -------------------------------------------------------------------------------------
+
+
+def play(robot, game, human_actions, rounds, seed=0):
+    """Drive a robot with a scripted human; return its final state and per round (step, decision, weights)."""
+    rng = np.random.default_rng(seed)
+    state, played = robot.initial_state(), []
+    for _ in range(rounds):
+        state = robot.start_round(state)
+        s, steps = game.initial_state, []
+        for _ in range(game.horizon):
+            if game.terminal[s]:
+                break
+            decision = robot.decide(state, s)
+            a_h = human_actions(s, rng)
+            step = Step(s, decision.action, a_h, int(np.argmax(game.T[s, decision.action, a_h])))
+            steps.append((step, decision, state.weights))
+            state = robot.observe(state, step)
+            s = step.next_state
+        played.append(steps)
+    return state, played
+
+
+def random_human(game):
+    return lambda s, rng: int(rng.choice(np.flatnonzero(game.available_human[s])))
+
+
+def test_before_any_round_ends_the_robot_is_indifferent_among_its_available_actions():
+    game = dishwasher_game()
+    robot = maxent(game)
+    state = robot.start_round(robot.initial_state())
+    decision = robot.decide(state, game.initial_state)
+    assert np.all(state.weights == 0)
+    available = game.available_robot[game.initial_state]
+    assert np.all(decision.scores[available] == 0) and np.all(decision.scores[~available] == -np.inf)
+    assert available[decision.action]
+    human = game.available_human[game.initial_state]
+    assert decision.predicted_human.sum() == pytest.approx(1.0)
+    assert np.all(decision.predicted_human[~human] == 0) and np.all(decision.predicted_human[human] > 0)
+    # Ties are broken by the seed and the clock, so different seeds do not all play alike.
+    actions = {maxent(game, seed=k).decide(state, game.initial_state).action for k in range(20)}
+    assert len(actions) > 1
+
+
+def test_every_round_is_played_with_the_weights_fitted_to_all_earlier_rounds():
+    game = small_game()
+    robot = maxent(game, iterations=50)
+    state, played = play(robot, game, random_human(game), rounds=3)
+    rounds = [tuple(step for step, _, _ in steps) for steps in played]
+    for k, steps in enumerate(played):
+        fitted = fit_weights(game, rounds[:k], learning_rate=0.1, iterations=50, l2=0.1)
+        assert all(np.array_equal(weights, fitted) for _, _, weights in steps)
+    assert np.array_equal(state.weights, fit_weights(game, rounds, learning_rate=0.1, iterations=50, l2=0.1))
+    # All rounds so far, not only the last one (the authors' code learned from the current round only).
+    only_last = fit_weights(game, rounds[-1:], learning_rate=0.1, iterations=50, l2=0.1)
+    assert not np.allclose(state.weights, only_last)
+
+
+def test_weights_are_fixed_within_a_round():
+    game = small_game()
+    robot = maxent(game, iterations=50)
+    state = robot.start_round(robot.initial_state())
+    s = game.initial_state
+    noop = game.robot_noop
+    after_one = robot.observe(state, Step(s, noop, noop, s))
+    assert after_one.weights is state.weights
+    assert after_one.rounds == ((Step(s, noop, noop, s),),)
+
+
+def test_a_round_cut_short_is_fitted_as_a_prefix_when_the_next_one_starts():
+    game = small_game()
+    robot = maxent(game, iterations=50)
+    s = game.initial_state
+    noop = game.robot_noop
+    state = robot.observe(robot.start_round(robot.initial_state()), Step(s, noop, noop, s))
+    state = robot.start_round(state)
+    assert np.array_equal(
+        state.weights,
+        fit_weights(game, [(Step(s, noop, noop, s),)], learning_rate=0.1, iterations=50, l2=0.1),
+    )
+    assert state.rounds[-1] == () and state.clock == RoundClock(1, 0)
+
+
+@given(declutter_cases(horizon=5), st.integers(0, 2**31 - 1))
+@settings(max_examples=10)
+def test_replaying_the_observed_steps_rebuilds_the_state_and_the_decisions(case, seed):
+    game, *_ = case
+    final, played = play(
+        maxent(game, seed=seed, iterations=30), game, random_human(game), rounds=3, seed=seed
+    )
+    again = maxent(game, seed=seed, iterations=30)
+    state = again.initial_state()
+    for steps in played:
+        state = again.start_round(state)
+        for step, decision, _ in steps:
+            replayed = again.decide(state, step.state)
+            assert replayed.action == decision.action
+            assert np.array_equal(replayed.scores, decision.scores)
+            state = again.observe(state, step)
+    assert np.array_equal(state.weights, final.weights)
+    assert state.rounds == final.rounds and state.clock == final.clock
+
+
+def test_the_robot_never_reads_the_reward_decomposition():
+    game = small_game()
+    rng = np.random.default_rng(5)
+    scrambled = dataclasses.replace(
+        game,
+        R_task=np.zeros_like(game.R_task),
+        R_robot=np.zeros_like(game.R_robot),
+        R_human=rng.normal(size=game.R_human.shape) * (~game.terminal)[None, :, None, None, None],
+    )
+    first, played = play(maxent(game, iterations=50), game, random_human(game), rounds=3, seed=2)
+    second, replayed = play(
+        maxent(scrambled, iterations=50), scrambled, random_human(scrambled), rounds=3, seed=2
+    )
+    assert np.array_equal(first.weights, second.weights)
+    assert [[d.action for _, d, _ in r] for r in played] == [[d.action for _, d, _ in r] for r in replayed]
+
+
+def test_a_consistent_human_choice_shapes_the_learned_weights():
+    # The human takes the light object first and gets it even when the robot reaches for it too.
+    game = small_game(contested="human")
+    light = game.feature_names.index("robot removed light fragile")
+
+    def human(s, rng):
+        if game.available_human[s, light]:
+            return light
+        return int(rng.choice(np.flatnonzero(game.available_human[s])))
+
+    state, _ = play(maxent(game), game, human, rounds=3)
+    weights = dict(zip(game.feature_names, state.weights, strict=True))
+    assert weights["human removed light fragile"] > weights["robot removed light fragile"]
+
+
+def test_registry_builds_the_maxent_robot():
+    game = small_game()
+    robot = make_robot("maxent", game, seed=3, learning_rate=0.2)
+    assert robot.name == "MaxEnt"
+    with pytest.raises(ValueError, match="bad parameters"):
+        make_robot("maxent", game, beta=2.0)
+
+
+@pytest.mark.parametrize(
+    ("parameters", "message"),
+    [
+        ({"learning_rate": 0.0}, "learning_rate"),
+        ({"learning_rate": float("nan")}, "learning_rate"),
+        ({"learning_rate": float("inf")}, "learning_rate"),
+        ({"iterations": 0}, "iterations"),
+        ({"iterations": 2.5}, "iterations"),
+        ({"iterations": True}, "iterations"),
+        ({"l2": -0.1}, "l2"),
+        ({"l2": float("inf")}, "l2"),
+        ({"seed": -1}, "seed"),
+    ],
+)
+def test_invalid_parameters_raise(parameters, message):
+    with pytest.raises(ValueError, match=message):
+        maxent(small_game(), **parameters)
+
+
+def test_a_game_without_reward_features_is_rejected():
+    game = dataclasses.replace(small_game(), reward_features=None, feature_names=())
+    with pytest.raises(ValueError, match="reward_features"):
+        maxent(game)
+
+
+def test_invalid_steps_and_calls_raise():
+    game = small_game(horizon=3)
+    robot = maxent(game, iterations=5)
+    s = game.initial_state
+    noop = game.robot_noop
+    with pytest.raises(ValueError, match="start_round"):
+        robot.decide(robot.initial_state(), s)
+    with pytest.raises(ValueError, match="start_round"):
+        robot.observe(robot.initial_state(), Step(s, noop, noop, s))
+    state = robot.start_round(robot.initial_state())
+    with pytest.raises(ValueError, match="state 99"):
+        robot.decide(state, 99)
+    other = int(np.flatnonzero(np.arange(game.n_states) != s)[0])
+    with pytest.raises(ValueError, match="impossible"):
+        robot.observe(state, Step(s, noop, noop, other))
+    gone = dataclasses.replace(state, rounds=((Step(s, noop, noop, s),),))
+    with pytest.raises(ValueError, match="does not follow"):
+        robot.observe(gone, Step(other, noop, noop, other))
+    empty = int(np.flatnonzero(game.terminal)[0])
+    with pytest.raises(ValueError, match="not available"):
+        robot.observe(state, Step(empty, 0, 0, empty))
+    for _ in range(game.horizon):
+        state = robot.observe(state, Step(s, noop, noop, s))
+    with pytest.raises(ValueError, match="has ended"):
+        robot.observe(state, Step(s, noop, noop, s))
+    with pytest.raises(ValueError, match="past the round's horizon"):
+        robot.decide(state, s)
+
+
+# -- with simulated humans -------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset_name", ["paper", "authors-code"])
+def test_maxent_starts_low_improves_and_stays_below_bal(preset_name):
+    preset = PRESETS[preset_name]
+    maxent_fractions, bal_fractions = [], []
+    for i in range(8):
+        config = sample_configuration(np.random.default_rng(i), preset)
+        game = declutter_game(config, preset=preset, types=PAPER_TYPES)
+        theta = config.true_hypothesis
+        for make_human in (optimistic_human, expected_reward_human):
+            human = make_human(game, theta, may_noop=preset.humans_may_noop)
+            result = interact(
+                game, theta, maxent(game, seed=i), human, rounds=6, rng=np.random.default_rng(i)
+            )
+            for record in result.rounds[0].steps:  # w = 0 before any round has ended
+                scores = record.decision.scores
+                assert np.all(scores[np.isfinite(scores)] == 0)
+            maxent_fractions.append(result.fractions)
+            learner = bal(
+                game, beta=preset.robot_beta, learning_starts_round=preset.learning_starts_round, seed=i
+            )
+            bal_result = interact(game, theta, learner, human, rounds=6, rng=np.random.default_rng(i))
+            bal_fractions.append(bal_result.fractions)
+    maxent_mean = np.mean(maxent_fractions, axis=0)
+    assert np.all((np.array(maxent_fractions) >= 0) & (np.array(maxent_fractions) <= 1 + 1e-9))
+    assert maxent_mean[1:].mean() > maxent_mean[0]
+    assert maxent_mean[-1] < np.mean(bal_fractions, axis=0)[-1]
