@@ -73,7 +73,8 @@ def test_belief_mass_moves_onto_hypotheses_consistent_with_a_rational_optimistic
     theta = config.true_hypothesis
     make = bal if robot_name == "bal" else baisl
     robot = make(game, beta=preset.robot_beta)
-    human = optimistic_human(game, theta, may_noop=preset.humans_may_noop)
+    # The paper's optimistic human (No-Op allowed): every action it takes is a best action under θ^h.
+    human = optimistic_human(game, theta)
     result = interact(game, theta, robot, human, rounds=3, rng=np.random.default_rng(seed))
     potential = robot.potential
     consistent = np.ones(game.n_hypotheses, dtype=bool)
