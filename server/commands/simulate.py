@@ -254,10 +254,11 @@ def _list_experiments() -> str:
 def execute(p: Plan) -> float:
     """Run a validated plan, write its outputs and print the final-round table; return wall seconds."""
     s = p.settings
+    workers = min(p.workers, s.configs)
     print(
-        f"{s.experiment}: {s.configs} configurations x {len(s.robots)} robots x {len(s.humans)} humans x "
-        f"{len(s.betas)} β x {len(s.lambdas)} λ x {s.rounds} rounds ({s.domain}, preset {s.preset}) "
-        f"on {p.workers} worker{'s' if p.workers > 1 else ''}",
+        f"{s.experiment}: {s.configs} configuration(s) x {len(s.robots)} robot(s) x {len(s.humans)} human(s) "
+        f"x {len(s.betas)} β x {len(s.lambdas)} λ x {s.rounds} round(s) ({s.domain}, preset {s.preset}) "
+        f"on {workers} process{'es' if workers > 1 else ''}",
         file=sys.stderr,
     )
     started = time.monotonic()

@@ -21,7 +21,7 @@ COLORS = {"baisl": "tab:blue", "bal": "tab:orange", "pragped": "tab:green", "max
 
 def _panels(settings: Settings, title: str) -> tuple[Figure, list[Axes]]:
     n = len(settings.humans)
-    figure = Figure(figsize=(4.2 * n, 3.6), layout="constrained")
+    figure = Figure(figsize=(max(4.2 * n, 6.0), 3.9), layout="constrained")
     axes = [figure.add_subplot(1, n, i + 1) for i in range(n)]
     figure.suptitle(title, fontsize=10)
     for ax, human in zip(axes, settings.humans, strict=True):
@@ -42,8 +42,8 @@ def _percent(rows: Sequence[SummaryRow]) -> tuple[list[float], list[float]]:
 
 def _title(settings: Settings, figure: str, what: str) -> str:
     return (
-        f"{figure}: {settings.domain}, preset {settings.preset}, {what}, "
-        f"{settings.configs} configuration{'s' if settings.configs > 1 else ''}"
+        f"{figure}: {settings.domain}, preset {settings.preset}, "
+        f"{settings.configs} configuration{'s' if settings.configs > 1 else ''}\n{what}"
     )
 
 
@@ -76,7 +76,8 @@ def _rounds_figure(
         else:
             ax.set_xlabel("round")
             ax.set_xticks(range(1, settings.rounds + 1))
-    axes[-1].legend(loc="lower right", fontsize=8)
+    if settings.rounds > 1:
+        axes[-1].legend(loc="lower right", fontsize=8)
     return figure
 
 

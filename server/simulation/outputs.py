@@ -144,7 +144,10 @@ def write_results(
 
 
 def final_round_table(settings: Settings, summary: Sequence[SummaryRow], labels: Mapping[str, str]) -> str:
-    """The final round's % of optimal (mean ± standard error), one block per human ``β`` and ``λ``."""
+    """The final round's % of optimal (mean ± standard error), one block per human ``β`` and ``λ``.
+
+    A single configuration has no standard error; its cells show the mean alone.
+    """
     final = {(r.robot, r.human, r.beta, r.lam): r for r in summary if r.round == settings.rounds}
     width = max(len(labels.get(r, r)) for r in settings.robots)
     lines = []
@@ -156,7 +159,12 @@ def final_round_table(settings: Settings, summary: Sequence[SummaryRow], labels:
                 cells = []
                 for human in settings.humans:
                     row = final.get((robot, human, beta, lam))
-                    text = "-" if row is None else f"{100 * row.mean:.1f} ± {100 * (row.sem or 0.0):.1f}"
+                    if row is None:
+                        text = "-"
+                    else:
+                        text = f"{100 * row.mean:.1f}" + (
+                            "" if row.sem is None else f" ± {100 * row.sem:.1f}"
+                        )
                     cells.append(f"  {text:>16}")
                 lines.append(f"{labels.get(robot, robot):<{width}}" + "".join(cells))
     return "\n".join(lines)
