@@ -39,7 +39,7 @@ rounds accumulate, and keeps the weights finite when few rounds make the plain m
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -283,7 +283,8 @@ class MaxEntState:
 class MaxEntLearner:
     """The MaxEnt IRL baseline robot (§5 "Baselines"; §9.3.2, item 4).
 
-    It refits ``w`` from zero on all rounds so far whenever a round ends: in ``observe`` when the
+    It refits ``w`` from zero on all rounds so far whenever a round ends (memoised per sequence of
+    observed rounds, so replaying the same steps costs no refit): in ``observe`` when the
     step reaches a terminal state or the horizon, or in ``start_round`` when the previous round
     was cut short (its observed prefix then counts as such). Within a round the weights are
     fixed, so a decision costs two backward passes and replaying the observed steps refits
@@ -313,6 +314,7 @@ class MaxEntLearner:
     l2: float = 0.1
     seed: int = 0
     name: str = "MaxEnt"
+    _fits: dict[tuple[tuple[Step, ...], ...], FloatArray] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         check_parameters(self.learning_rate, self.iterations, self.l2)
@@ -376,10 +378,15 @@ class MaxEntLearner:
         return Decision(action=action, scores=scores, predicted_human=soft.sum(axis=0))
 
     def _fit(self, rounds: Sequence[Demonstration]) -> FloatArray:
-        weights = fit_weights(
-            self.game, rounds, learning_rate=self.learning_rate, iterations=self.iterations, l2=self.l2
-        )
-        weights.setflags(write=False)
+        """Fit ``w`` to ``rounds``, memoised: a server that replays the same steps refits nothing."""
+        key = tuple(tuple(steps) for steps in rounds)
+        weights = self._fits.get(key)
+        if weights is None:
+            weights = fit_weights(
+                self.game, rounds, learning_rate=self.learning_rate, iterations=self.iterations, l2=self.l2
+            )
+            weights.setflags(write=False)
+            self._fits[key] = weights
         return weights
 
     def _ended(self, steps: Demonstration) -> bool:

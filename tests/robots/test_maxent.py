@@ -341,6 +341,21 @@ def test_replaying_the_observed_steps_rebuilds_the_state_and_the_decisions(case,
     assert state.rounds == final.rounds and state.clock == final.clock
 
 
+def test_replaying_on_the_same_robot_reuses_its_fits():
+    game = small_game()
+    robot = maxent(game, seed=3, iterations=30)
+    final, played = play(robot, game, random_human(game), rounds=3, seed=3)
+    fits = dict(robot._fits)
+    state = robot.initial_state()
+    for steps in played:
+        state = robot.start_round(state)
+        for step, _, _ in steps:
+            state = robot.observe(state, step)
+    assert robot._fits.keys() == fits.keys()
+    assert all(robot._fits[k] is fits[k] for k in fits)
+    assert np.array_equal(state.weights, final.weights)
+
+
 def test_the_robot_never_reads_the_reward_decomposition():
     game = small_game()
     rng = np.random.default_rng(5)
