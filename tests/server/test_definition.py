@@ -18,7 +18,7 @@ def test_the_default_study_mirrors_the_pilot():
     assert [item.key for item in definition.survey] == ["fluency", "improvement", "affinity", "learned"]
     assert all(item.scale == 5 for item in definition.survey)
     assert definition.counterbalancing.scheme == "latin-square"
-    assert {"baisl", "bal"} <= {p.robot for p in definition.partners}
+    assert [p.robot for p in definition.partners] == ["baisl", "bal", "pragped", "maxent"]
     assert study.hash == hashlib.sha256(DEFAULT_STUDY.read_bytes()).hexdigest()
 
 
