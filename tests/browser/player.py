@@ -131,3 +131,12 @@ def answer_survey(page: Page, values: dict[str, int]) -> None:
     """Tick one point of each named Likert item, in the order given."""
     for item, value in values.items():
         page.locator(f"fieldset[data-item='{item}'] label.point").nth(value - 1).click()
+
+
+def start_training(page: Page, join_url: str = "/join") -> None:
+    """From the join link through consent and instructions to the first training step."""
+    page.goto(join_url)
+    page.get_by_role("button", name="I agree to take part").click()
+    page.get_by_role("button", name="Start the first training task").click()
+    dismiss_card(page, "Training")
+    expect(page.locator(GAME)).to_have_attribute("data-state", "choosing")

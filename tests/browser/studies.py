@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import tomllib
+
 from server.settings import DEFAULT_STUDY
 
 PILOT_STUDY = DEFAULT_STUDY.read_text()
-"""The pilot study exactly as it ships (two partners, three rounds each)."""
+"""The pilot study exactly as it ships."""
+
+PILOT_PARTNERS = sorted(partner["label"] for partner in tomllib.loads(PILOT_STUDY)["partners"])
+"""The labels of the pilot's robot partners (participants meet them in a counterbalanced order)."""
 
 PAYLOAD = '<img src=x onerror="alert(1)">'
 """Script-like text: it pops a dialog if it ever reaches ``innerHTML``."""
@@ -21,7 +26,7 @@ title = 'Title {PAYLOAD}'
 [task]
 preset = "paper"
 rounds_per_partner = 1
-layout = [0, 0, 1]
+layout = [1, 0, 1]
 object_types = [
     {{ name = '{PAYLOAD}', heavy = true, fragile = true, color = "red" }},
     {{ name = '{SCRIPT}', heavy = true, fragile = false, color = "blue" }},

@@ -1,7 +1,7 @@
 """A participant goes from the link to the completion code in a real browser.
 
 The path: the join link, consent, instructions, both training tasks, the first partner's three
-rounds (with a reload in the middle of a round) and its survey, the second partner, the final
+rounds (with a reload in the middle of a round) and its survey, every other partner, the final
 questionnaire and the completion page. Afterwards the stored steps must be exactly the clicks.
 """
 
@@ -18,6 +18,7 @@ from server.db.models import Participant, QuestionnaireAnswer, SurveyAnswer
 from server.services.context import token_hash
 from tests.browser import player
 from tests.browser.conftest import ConsoleWatch
+from tests.browser.studies import PILOT_PARTNERS
 from tests.server.helpers import LiveServer, reading
 
 pytestmark = pytest.mark.e2e
@@ -66,7 +67,9 @@ def training(page: Page, clicks: player.Clicks, folder: Path) -> None:
 
 def partner(page: Page, clicks: player.Clicks, folder: Path, number: int, label: str) -> None:
     first = number == 1
-    player.dismiss_card(page, f"Partner {number} of 2", folder, "08-partner-intro" if first else "")
+    player.dismiss_card(
+        page, f"Partner {number} of {len(PILOT_PARTNERS)}", folder, "08-partner-intro" if first else ""
+    )
     expect(page.locator(".station.right")).to_contain_text(label)
     player.play_round(page, N_TYPES, clicks)
     player.dismiss_card(page, "Round 1 of 3 is over", folder, "09-partner-round-over" if first else "")
@@ -112,14 +115,14 @@ def test_a_participant_goes_from_the_link_to_the_completion_code(
     training(page, clicks, screenshots)
 
     labels = []
-    for number in (1, 2):
+    for number in range(1, len(PILOT_PARTNERS) + 1):
         label = page.locator(".station.right strong").inner_text()
         labels.append(label)
         partner(page, clicks, screenshots, number, label)
         survey(page, screenshots, label, number == 1)
-    assert sorted(labels) == ["Robot Blue", "Robot Green"]
+    assert sorted(labels) == PILOT_PARTNERS
 
-    expect(page.get_by_role("heading", name="A few last questions")).to_be_visible()
+    expect(page.get_by_role("heading", name="Final questions")).to_be_visible()
     page.get_by_label("How old are you? (optional)").fill("34")
     page.locator("fieldset[data-item='robot_experience'] label.point").nth(1).click()
     page.get_by_label("How did you decide which objects to clear? (optional)").fill("Heavy boxes first.")
@@ -146,7 +149,7 @@ def test_a_participant_goes_from_the_link_to_the_completion_code(
                 QuestionnaireAnswer.participant_id == participant.id
             )
         ).all()
-    assert [(item, value) for _, item, value, _ in answers] == list(SURVEY.items()) * 2
+    assert [(item, value) for _, item, value, _ in answers] == list(SURVEY.items()) * len(PILOT_PARTNERS)
     assert all(timing is not None and timing > 0 for *_, timing in answers)
     assert dict(final) == {"age": "34", "robot_experience": "2", "strategy": "Heavy boxes first."}
     assert console.unexpected() == []

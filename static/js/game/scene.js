@@ -74,7 +74,15 @@ export function createScene(task) {
   const arms = { left: arm("left"), right: arm("right") };
   const waitButton = h("button.wait", { type: "button", dataset: { action: String(types.length) } }, "Wait this step");
   const scene = h("div.scene", {}, left, table, right, arms.left, arms.right);
-  const element = h("div.scene-wrap", {}, scene, h("div.scene-controls", {}, waitButton, h("span.hint", { text: "(choose nothing; your partner still acts)" })));
+  const legend = h(
+    "p.legend",
+    {},
+    h("span", {}, h("span.swatch.heavy", { "aria-hidden": "true", style: { "--color": "#8d939a" } }), " big box = heavy: both arms must choose it"),
+    h("span", {}, h("span.swatch.light", { "aria-hidden": "true", style: { "--color": "#8d939a" } }), " small round = light: one arm is enough"),
+    h("span", { text: "colour = kind of object (fragile or sturdy is written under it)" }),
+  );
+  const controls = h("div.scene-controls", {}, waitButton, h("span.hint", { text: "(choose nothing; your partner still acts)" }));
+  const element = h("div.scene-wrap", {}, scene, controls, legend);
   const pose = { left: { ...REST.left }, right: { ...REST.right } };
   let onChoose = null;
 
@@ -122,7 +130,8 @@ export function createScene(task) {
       const left = counts[type.index];
       group.querySelector(".objects").replaceChildren(...Array.from({ length: left }, () => objectButton(type)));
       group.classList.toggle("empty", left === 0);
-      group.querySelector(".type-count").textContent = left === 0 ? "none left" : `${left} left`;
+      const kind = type.fragile ? "fragile" : "sturdy";
+      group.querySelector(".type-count").textContent = left === 0 ? `none left \u00b7 ${kind}` : `${left} left \u00b7 ${kind}`;
     }
     for (const button of buttons()) button.addEventListener("click", () => onChoose?.(Number(button.dataset.type ?? button.dataset.action), button));
     chip("human").textContent = "";

@@ -63,7 +63,7 @@ export function renderQuestionnaire(view, session) {
     return inputField(item, record(item));
   });
   const submit = h("button.primary", { type: "submit", text: "Finish" });
-  form.append(h("h1", { text: "A few last questions" }), h("div.study-text", {}, paragraphs(text)), ...fields, status, h("div.actions", {}, submit));
+  form.append(h("h1", { text: "Final questions" }), h("div.study-text", {}, paragraphs(text)), ...fields, status, h("div.actions", {}, submit));
   for (const [key, answer] of raw) {
     const field = form.querySelector(`[data-item="${CSS.escape(key)}"]`);
     const radio = field?.querySelector(`input[type="radio"][value="${CSS.escape(String(answer.value))}"]`);

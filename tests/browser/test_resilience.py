@@ -1,0 +1,101 @@
+"""A lost reply, a lost connection, a reopened tab and a stale second tab.
+
+The server's step submission is idempotent per step number, so the page may always send the
+same step again; these tests check that it does, and that the move is stored exactly once.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import BrowserContext, Page, Route, expect
+
+from tests.browser import player
+from tests.browser.conftest import ConsoleWatch
+from tests.server.helpers import LiveServer
+
+pytestmark = pytest.mark.e2e
+
+STEPS = "**/api/participants/*/steps/*"
+LIGHT = 2
+
+
+def lose_the_reply(route: Route) -> None:
+    """The request reaches the server (the step is stored) but its reply never arrives."""
+    route.fetch()
+    route.abort()
+
+
+def test_a_lost_reply_is_retried_and_the_move_is_stored_once(
+    page: Page, console: ConsoleWatch, pilot_server: LiveServer, screenshots: Path
+) -> None:
+    console.expected.append("net::ERR_FAILED")
+    player.start_training(page)
+    token = player.token_of(page)
+    page.route(STEPS, lose_the_reply)
+    page.locator(f"button.object[data-type='{LIGHT}']").first.click()
+    banner = page.locator("#connection")
+    expect(banner).to_contain_text("The connection to the server was lost")
+    expect(page.locator("section.game")).to_have_attribute("data-state", "locked")
+    expect(banner.get_by_role("button", name="Retry")).to_be_focused()
+    player.shoot(page, screenshots, "16-connection-lost")
+    assert player.stored_steps(pilot_server.database_url, token) == [(0, LIGHT), (1, None)]
+
+    page.unroute(STEPS)
+    banner.get_by_role("button", name="Retry").click()
+    expect(banner).to_be_hidden()
+    expect(page.locator("section.game")).to_have_attribute("data-seq", "1")
+    expect(page.locator("section.game")).to_have_attribute("data-state", "choosing")
+    expect(page.locator(".type-group[data-type='2'] .type-count")).to_have_text("2 left · fragile")
+    assert player.stored_steps(pilot_server.database_url, token) == [(0, LIGHT), (1, None)]
+
+
+def test_offline_then_online_sends_the_move_once(
+    page: Page, console: ConsoleWatch, pilot_server: LiveServer
+) -> None:
+    console.expected.append("net::ERR_INTERNET_DISCONNECTED")
+    player.start_training(page)
+    token = player.token_of(page)
+    page.context.set_offline(True)
+    page.get_by_role("button", name="Wait this step").click()
+    expect(page.locator("#connection")).to_be_visible()
+    assert player.stored_steps(pilot_server.database_url, token) == [(0, None)]
+    page.context.set_offline(False)
+    page.get_by_role("button", name="Retry").click()
+    expect(page.locator("section.game")).to_have_attribute("data-seq", "1")
+    expect(page.locator(".outcome-lines")).to_contain_text("You waited.")
+    assert player.stored_steps(pilot_server.database_url, token) == [(0, 3), (1, None)]
+
+
+def test_a_reopened_tab_resumes_and_a_stale_tab_catches_up(
+    context: BrowserContext, pilot_server: LiveServer, screenshots: Path
+) -> None:
+    first = context.new_page()
+    watch = ConsoleWatch.on(first)
+    player.start_training(first)
+    clicks = player.Clicks()
+    player.choose(first, LIGHT, 3, clicks)
+    url = first.url
+    first.close()
+
+    again = context.new_page()
+    stale = context.new_page()
+    watches = [watch, ConsoleWatch.on(again), ConsoleWatch.on(stale)]
+    for tab in (again, stale):
+        tab.goto(url)
+        expect(tab.locator("section.game")).to_have_attribute("data-seq", "1")
+        expect(tab.locator(".where")).to_have_text("Training round · step 2")
+        expect(tab.locator(".type-group[data-type='2'] .type-count")).to_have_text("2 left · fragile")
+        expect(tab.locator(".outcome-lines")).to_contain_text("You cleared the object")
+
+    player.choose(again, LIGHT, 3, clicks)
+    watches[2].expected.append("409")
+    stale.get_by_role("button", name="Wait this step").click()
+    expect(stale.locator("p.notice")).to_contain_text("This page was out of date")
+    expect(stale.locator("section.game")).to_have_attribute("data-seq", "2")
+    expect(stale.locator(".type-group[data-type='2'] .type-count")).to_have_text("1 left · fragile")
+    player.shoot(stale, screenshots, "17-stale-tab-caught-up")
+    token = player.token_of(stale)
+    assert player.stored_steps(pilot_server.database_url, token) == [*clicks.steps, (2, None)]
+    assert [w.unexpected() for w in watches] == [[], [], []]
