@@ -71,17 +71,19 @@ def _backup(
     available_human: np.ndarray,
     beta: float,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The pedagogic policy, the robot's scores and the value from ``Q[θ, ..., a_r, a_h]``.
+    """The pedagogic policy, the robot's scores and the value from ``Q[b, θ, s, a_r, a_h]``.
 
-    A leading state axis ``...`` is optional. The robot's best response is uniform over tied best
-    actions, so the value is a deterministic function of the node.
+    ``b`` indexes beliefs (``belief[b, θ]``) and ``s`` states (``available_*[s, a]``), so one call
+    backs up many nodes. The robot's best response is uniform over tied best actions, so the value
+    is a deterministic function of the node. Returns ``policy[b, θ, s, a_r, a_h]``,
+    ``scores[b, s, a_r]`` and ``value[b, θ, s]``.
     """
-    policy = boltzmann(Q, available_human[..., None, :], beta)
+    policy = boltzmann(Q, available_human[:, None, :], beta)
     expected = (policy * Q).sum(axis=-1)
-    scores = np.where(available_robot, np.tensordot(belief, expected, axes=1), -np.inf)
+    scores = np.where(available_robot, np.einsum("bq,bqsa->bsa", belief, expected), -np.inf)
     best = scores >= scores.max(axis=-1, keepdims=True) - TIE_TOLERANCE
     weights = best / best.sum(axis=-1, keepdims=True)
-    value = (weights[None] * expected).sum(axis=-1)
+    value = (weights[:, None] * expected).sum(axis=-1)
     return policy, scores, value
 
 
@@ -146,20 +148,27 @@ class PragPedSolution:
         n_theta = game.n_hypotheses
         continuation = np.zeros((n_theta, game.n_robot_actions, game.n_human_actions))
         if t + 1 < game.horizon:
-            literal = self.literal_likelihood[:, t, s]
-            for a_r, a_h in zip(*np.nonzero(game.available_joint[s]), strict=True):
-                child_belief = belief
-                if depth > 0:
-                    child_belief = belief * literal[:, a_r, a_h]
-                    child_belief = child_belief / child_belief.sum()
+            joint = list(zip(*np.nonzero(game.available_joint[s]), strict=True))
+            children = [belief] * len(joint)
+            if depth > 0:
+                literal = self.literal_likelihood[:, t, s]
+                children = [belief * literal[:, a_r, a_h] for a_r, a_h in joint]
+                children = [child / child.sum() for child in children]
+            if depth <= 1:
+                self._solve_frozen(children)
+            for (a_r, a_h), child_belief in zip(joint, children, strict=True):
                 for s_next in np.flatnonzero(game.T[s, a_r, a_h]):
                     value = self._value(t + 1, int(s_next), child_belief, depth - 1)
                     continuation[:, a_r, a_h] += game.T[s, a_r, a_h, s_next] * value
         Q = game.expected_composite_reward[:, s] + game.gamma * continuation
         policy, scores, value = _backup(
-            Q, belief, game.available_robot[s], game.available_human[s], self.beta
+            Q[None, :, None],
+            belief[None],
+            game.available_robot[s][None],
+            game.available_human[s][None],
+            self.beta,
         )
-        node = PedagogicNode(Q=Q, policy=policy, robot_scores=scores, value=value)
+        node = PedagogicNode(Q=Q, policy=policy[0, :, 0], robot_scores=scores[0, 0], value=value[0, :, 0])
         self._nodes[key] = node
         return node
 
@@ -172,19 +181,28 @@ class PragPedSolution:
 
     def _frozen_values(self, belief: FloatArray) -> FloatArray:
         """``V[t, θ, s]`` of the recursion with the belief held at ``b`` for the rest of the round."""
-        key = belief_key(belief)
-        cached = self._frozen.get(key)
-        if cached is not None:
-            return cached
+        self._solve_frozen([belief])
+        return self._frozen[belief_key(belief)]
+
+    def _solve_frozen(self, beliefs: list[FloatArray]) -> None:
+        """Solve the frozen-belief recursion for every new belief in one batched backward pass."""
+        missing = {belief_key(b): b for b in beliefs}
+        missing = {key: b for key, b in missing.items() if key not in self._frozen}
+        if not missing:
+            return
         game = self.game
-        V = np.zeros((game.horizon + 1, game.n_hypotheses, game.n_states))
-        available_robot = game.available_robot
+        batch = np.stack(list(missing.values()))
+        V = np.zeros((game.horizon + 1, len(batch), game.n_hypotheses, game.n_states))
+        S, A_r, A_h = game.n_states, game.n_robot_actions, game.n_human_actions
+        T = game.T.reshape(S * A_r * A_h, S)
         for t in range(game.horizon - 1, -1, -1):
-            Q = game.expected_composite_reward + game.gamma * np.einsum("sabt,qt->qsab", game.T, V[t + 1])
-            _, _, V[t] = _backup(Q, belief, available_robot, game.available_human, self.beta)
-            V[t][:, game.terminal] = 0.0
-        self._frozen[key] = V
-        return V
+            # Σ_s' T[s, a_r, a_h, s'] V[b, θ, s'] as one matrix product, laid out [b, θ, s, a_r, a_h].
+            continuation = (T @ V[t + 1].reshape(-1, S).T).reshape(S, A_r, A_h, len(batch), -1)
+            Q = game.expected_composite_reward[None] + game.gamma * continuation.transpose(3, 4, 0, 1, 2)
+            _, _, V[t] = _backup(Q, batch, game.available_robot, game.available_human, self.beta)
+            V[t][..., game.terminal] = 0.0
+        for i, key in enumerate(missing):
+            self._frozen[key] = V[:, i]
 
     def update_log_belief(
         self, log_belief: FloatArray, t: int, step_state: int, a_r: int, a_h: int
