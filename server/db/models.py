@@ -69,6 +69,8 @@ class Participant(Base):
     active_at: Mapped[datetime] = mapped_column(Stamp, default=utc_now)
     consented_at: Mapped[datetime | None] = mapped_column(Stamp)
     completed_at: Mapped[datetime | None] = mapped_column(Stamp)
+    excluded_at: Mapped[datetime | None] = mapped_column(Stamp)
+    exclusion_reason: Mapped[str | None] = mapped_column(String(200))
 
 
 class Block(Base):
@@ -154,6 +156,25 @@ class QuestionnaireAnswer(Base):
     item: Mapped[str] = mapped_column(String(64))
     value: Mapped[str | None] = mapped_column(Text)
     response_time_ms: Mapped[float | None] = mapped_column(Float)
+    created_at: Mapped[datetime] = mapped_column(Stamp, default=utc_now)
+
+
+class ParticipantEvent(Base):
+    """Something that happened around a participant's session, in order.
+
+    ``kind`` is ``stage`` (the server moved the participant to ``stage``, from ``from_stage``) or
+    one of the browser's ``load``, ``reload``, ``hidden``, ``visible``, ``blur``, ``focus``;
+    ``stage`` and ``block_index`` say where the participant was when it happened.
+    """
+
+    __tablename__ = "participant_events"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    participant_id: Mapped[int] = mapped_column(ForeignKey("participants.id", ondelete="CASCADE"), index=True)
+    kind: Mapped[str] = mapped_column(String(16))
+    stage: Mapped[str] = mapped_column(String(16))
+    from_stage: Mapped[str | None] = mapped_column(String(16))
+    block_index: Mapped[int] = mapped_column(Integer)
     created_at: Mapped[datetime] = mapped_column(Stamp, default=utc_now)
 
 
