@@ -1,8 +1,6 @@
 // Building DOM nodes without HTML strings: every text goes through textContent, so nothing
 // that comes from the server or the study file can become markup or script.
 
-const SVG_NS = "http://www.w3.org/2000/svg";
-
 /**
  * Create an element.
  * @param {string} tag - element name, optionally with classes: "button.primary.large".
@@ -16,14 +14,6 @@ export function h(tag, attrs = {}, ...children) {
   const [name, ...classes] = tag.split(".");
   const node = document.createElement(name);
   if (classes.length) node.classList.add(...classes);
-  applyAttributes(node, attrs);
-  append(node, children);
-  return node;
-}
-
-/** Create an SVG element (same arguments as h). */
-export function svg(tag, attrs = {}, ...children) {
-  const node = document.createElementNS(SVG_NS, tag);
   applyAttributes(node, attrs);
   append(node, children);
   return node;
