@@ -192,7 +192,7 @@ def test_exact_feature_expectations_recover_the_reward_up_to_its_identifiable_pa
     game = small_game()
     w_true = np.array([0.8, -0.3, 0.5, 0.2, 0.9, 1.2, -0.6])
     stats = DemonstrationStatistics(model_counts(game, w_true), start_sources(game), 1)
-    w = maximise(game, stats, learning_rate=1.0, iterations=3000, l2=0.0)
+    w = maximise(game, stats, iterations=3000, l2=0.0)
     phi = expected_features(game)
     assert np.allclose(
         soft_backward(game, phi @ w).policy, soft_backward(game, phi @ w_true).policy, atol=1e-6
@@ -209,7 +209,7 @@ def test_fitted_model_matches_the_empirical_feature_expectations_of_sampled_demo
     true_policy = soft_backward(game, expected_features(game) @ w_true).policy
     rounds = sample_rounds(game, true_policy, np.random.default_rng(0), 400)
     stats = demonstration_statistics(game, rounds)
-    w = fit_weights(game, rounds, learning_rate=1.0, iterations=3000, l2=0.0)
+    w = fit_weights(game, rounds, iterations=3000, l2=0.0)
     # The MaxEnt fixed point: the model's expected counts are the demonstrations' mean counts.
     assert np.allclose(model_counts(game, w), stats.counts / stats.n_rounds, atol=1e-5)
     # The sample is not the truth, but the recovered soft policy is close to the true one.
@@ -218,7 +218,7 @@ def test_fitted_model_matches_the_empirical_feature_expectations_of_sampled_demo
     assert 0.5 * np.abs(learned_policy[0, s0] - true_policy[0, s0]).sum() < 0.05
 
 
-def test_the_ascent_never_lowers_the_objective():
+def test_more_iterations_never_lower_the_objective():
     game = small_game()
     rounds = sample_rounds(
         game, soft_backward(game, np.zeros(game.available_joint.shape)).policy, np.random.default_rng(1), 2
@@ -226,7 +226,7 @@ def test_the_ascent_never_lowers_the_objective():
     phi = expected_features(game)
     stats = demonstration_statistics(game, rounds)
     values = [
-        objective(game, phi, stats, maximise(game, stats, learning_rate=5.0, iterations=k, l2=0.1), l2=0.1)[0]
+        objective(game, phi, stats, maximise(game, stats, iterations=k, l2=0.1), l2=0.1)[0]
         for k in (1, 2, 5, 20, 100)
     ]
     assert values[0] > objective(game, phi, stats, np.zeros(7), l2=0.1)[0]
@@ -235,7 +235,7 @@ def test_the_ascent_never_lowers_the_objective():
 
 def test_no_demonstrations_leave_the_weights_at_zero():
     game = small_game()
-    assert np.all(fit_weights(game, [(), ()], learning_rate=0.1, iterations=5, l2=0.1) == 0)
+    assert np.all(fit_weights(game, [(), ()], iterations=5, l2=0.1) == 0)
 
 
 # -- the robot -------------------------------------------------------------------------------------
@@ -288,11 +288,11 @@ def test_every_round_is_played_with_the_weights_fitted_to_all_earlier_rounds():
     state, played = play(robot, game, random_human(game), rounds=3)
     rounds = [tuple(step for step, _, _ in steps) for steps in played]
     for k, steps in enumerate(played):
-        fitted = fit_weights(game, rounds[:k], learning_rate=0.1, iterations=50, l2=0.1)
+        fitted = fit_weights(game, rounds[:k], iterations=50, l2=0.1)
         assert all(np.array_equal(weights, fitted) for _, _, weights in steps)
-    assert np.array_equal(state.weights, fit_weights(game, rounds, learning_rate=0.1, iterations=50, l2=0.1))
+    assert np.array_equal(state.weights, fit_weights(game, rounds, iterations=50, l2=0.1))
     # All rounds so far, not only the last one (the authors' code learned from the current round only).
-    only_last = fit_weights(game, rounds[-1:], learning_rate=0.1, iterations=50, l2=0.1)
+    only_last = fit_weights(game, rounds[-1:], iterations=50, l2=0.1)
     assert not np.allclose(state.weights, only_last)
 
 
@@ -316,7 +316,7 @@ def test_a_round_cut_short_is_fitted_as_a_prefix_when_the_next_one_starts():
     state = robot.start_round(state)
     assert np.array_equal(
         state.weights,
-        fit_weights(game, [(Step(s, noop, noop, s),)], learning_rate=0.1, iterations=50, l2=0.1),
+        fit_weights(game, [(Step(s, noop, noop, s),)], iterations=50, l2=0.1),
     )
     assert state.rounds[-1] == () and state.clock == RoundClock(1, 0)
 
@@ -390,7 +390,7 @@ def test_a_consistent_human_choice_shapes_the_learned_weights():
 
 def test_registry_builds_the_maxent_robot():
     game = small_game()
-    robot = make_robot("maxent", game, seed=3, learning_rate=0.2)
+    robot = make_robot("maxent", game, seed=3, iterations=20)
     assert robot.name == "MaxEnt"
     with pytest.raises(ValueError, match="bad parameters"):
         make_robot("maxent", game, beta=2.0)
@@ -399,9 +399,6 @@ def test_registry_builds_the_maxent_robot():
 @pytest.mark.parametrize(
     ("parameters", "message"),
     [
-        ({"learning_rate": 0.0}, "learning_rate"),
-        ({"learning_rate": float("nan")}, "learning_rate"),
-        ({"learning_rate": float("inf")}, "learning_rate"),
         ({"iterations": 0}, "iterations"),
         ({"iterations": 2.5}, "iterations"),
         ({"iterations": True}, "iterations"),
