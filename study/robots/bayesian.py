@@ -67,6 +67,7 @@ class BayesianLearner:
             raise ValueError(f"learning_starts_round must be non-negative, got {self.learning_starts_round}")
         if self.seed < 0:
             raise ValueError(f"seed must be non-negative, got {self.seed}")
+        _ = self.potential  # computed once here, so that no decision pays for it
 
     @cached_property
     def potential(self) -> FloatArray:
