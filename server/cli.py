@@ -17,6 +17,8 @@ COMMANDS: tuple[str, ...] = (
     "server.commands.serve",
     "server.commands.db",
     "server.commands.bots",
+    "server.commands.export",
+    "server.commands.report",
 )
 """Dotted module names of the subcommands, in the order ``--help`` lists them."""
 

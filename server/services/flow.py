@@ -21,6 +21,7 @@ from server.services import steps
 from server.services.assignment import individual_rewards, partner_order
 from server.services.context import ParticipantContext, plans_for, store_study, token_hash
 from server.services.errors import ConflictError
+from server.services.events import log_join, set_stage
 from server.services.games import BlockPlan, block_seed, optimum
 
 STAGES = ("consent", "instructions", "training", "play", "survey", "questionnaire", "complete")
@@ -73,6 +74,7 @@ def join(session: Session, study: LoadedStudy, request: JoinIn) -> tuple[str, Pa
     )
     session.add(participant)
     session.flush()
+    log_join(session, participant)
     return token, ParticipantContext(participant, study, plans_for(participant, study))
 
 
@@ -84,7 +86,7 @@ def consent(session: Session, ctx: ParticipantContext, agree: bool) -> None:
     """Record consent (on to the instructions) or its refusal (the flow ends)."""
     participant = ctx.participant
     if participant.stage == "consent":
-        participant.stage = "instructions" if agree else "declined"
+        set_stage(session, participant, "instructions" if agree else "declined")
         participant.consented_at = utc_now() if agree else None
     elif (participant.stage == "declined") == agree:
         raise ConflictError("consent was already answered differently")
@@ -104,7 +106,7 @@ def start_block(session: Session, ctx: ParticipantContext, index: int) -> None:
     participant = ctx.participant
     participant.block_index = min(index, len(ctx.plans) - 1) if ctx.plans else 0
     if index >= len(ctx.plans):
-        participant.stage = "questionnaire"
+        set_stage(session, participant, "questionnaire")
         return
     plan = ctx.plans[index]
     block = Block(
@@ -119,7 +121,7 @@ def start_block(session: Session, ctx: ParticipantContext, index: int) -> None:
     )
     session.add(block)
     session.flush()
-    participant.stage = "training" if plan.kind == "training" else "play"
+    set_stage(session, participant, "training" if plan.kind == "training" else "play", new_block=True)
     steps.open_step(session, participant, plan, block, 0, 0, plan.game.initial_state)
 
 
@@ -173,4 +175,4 @@ def _advance(session: Session, ctx: ParticipantContext, plan: BlockPlan, row: St
     if plan.kind == "training":
         start_block(session, ctx, plan.index + 1)
     else:
-        participant.stage = "survey"
+        set_stage(session, participant, "survey")

@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Path
+from pydantic import BaseModel, ConfigDict
 
 from server.api.deps import CurrentStudy, ReadParticipant, ReadSession, WriteParticipant, WriteSession
 from server.api.errors import responses
@@ -22,7 +23,7 @@ from server.schemas import (
     StepOutcome,
     SurveyIn,
 )
-from server.services import answers, flow, views
+from server.services import answers, events, flow, views
 
 router = APIRouter(prefix="/api/participants", tags=["participants"])
 
@@ -80,3 +81,23 @@ def questionnaire(request: QuestionnaireIn, ctx: WriteParticipant, session: Writ
     """Answer the final questionnaire; the answer shows the completion code once all is stored."""
     answers.submit_questionnaire(session, ctx, request.answers)
     return views.participant_view(session, ctx)
+
+
+class EventIn(BaseModel):
+    """One thing the participant's browser saw happen (``static/events.js`` sends them)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    kind: events.BrowserEvent
+
+
+class EventStored(BaseModel):
+    """Whether the event was stored (``false`` once the participant's log is full)."""
+
+    stored: bool
+
+
+@router.post("/{token}/events", status_code=202, response_model=EventStored, responses=WRITE_ERRORS)
+def event(request: EventIn, ctx: WriteParticipant, session: WriteSession) -> EventStored:
+    """Log a page load, reload, the page hidden or shown, or focus lost or regained."""
+    return EventStored(stored=events.log_browser_event(session, ctx.participant, request.kind))

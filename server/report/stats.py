@@ -1,0 +1,62 @@
+"""Means and standard errors per partner: % of optimal by round, and each Likert item."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from statistics import fmean, stdev
+
+from server.report.load import Export, Value
+
+
+@dataclass(frozen=True)
+class Summary:
+    """The mean of ``n`` values and its standard error (``sd / sqrt(n)``; ``nan`` when n < 2)."""
+
+    n: int
+    mean: float
+    se: float
+
+    @classmethod
+    def of(cls, values: list[float]) -> Summary:
+        """The summary of ``values`` (``nan`` mean when empty)."""
+        if not values:
+            return cls(0, math.nan, math.nan)
+        se = stdev(values) / math.sqrt(len(values)) if len(values) > 1 else math.nan
+        return cls(len(values), fmean(values), se)
+
+
+def _numbers(rows: list[dict[str, Value]], column: str) -> list[float]:
+    return [float(v) for row in rows if isinstance(v := row.get(column), float)]
+
+
+def pct_optimal_by_round(export: Export) -> dict[str, list[Summary]]:
+    """Per partner key: the summary of % of optimal in every round (1..rounds)."""
+    return {
+        p.key: [
+            Summary.of(_numbers(export.participants, f"{p.key}_r{r}_pct_optimal"))
+            for r in range(1, export.rounds + 1)
+        ]
+        for p in export.partners
+    }
+
+
+def likert_by_partner(export: Export) -> dict[str, dict[str, Summary]]:
+    """Per Likert item key, per partner key: the summary of the answers."""
+    return {
+        item: {p.key: Summary.of(_numbers(export.participants, f"{p.key}_{item}")) for p in export.partners}
+        for item, _ in export.likert
+    }
+
+
+def participant_lines(export: Export) -> dict[str, list[list[float | None]]]:
+    """Per partner key: every participant's % of optimal by round (``None`` for an unfinished round)."""
+    lines: dict[str, list[list[float | None]]] = {}
+    for p in export.partners:
+        rows = []
+        for row in export.participants:
+            values = [row.get(f"{p.key}_r{r}_pct_optimal") for r in range(1, export.rounds + 1)]
+            if any(isinstance(v, float) for v in values):
+                rows.append([v if isinstance(v, float) else None for v in values])
+        lines[p.key] = rows
+    return lines
