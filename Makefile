@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint typecheck unit serve clean
+.PHONY: install test lint typecheck unit test-fault serve clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -34,6 +34,11 @@ unit: $(STAMP) $(CHROMIUM)
 	$(BIN)/pytest
 
 test: lint typecheck unit
+
+# The fault test alone (also part of `make test`): bots against two workers, the server SIGKILLed at
+# random moments and restarted; on PostgreSQL too when ICPL_TEST_POSTGRES_URL is set (.ci/run sets it).
+test-fault: $(STAMP)
+	$(BIN)/pytest -m fault
 
 # The study server on http://127.0.0.1:8000 with the default study (ICPL_* variables or .env
 # override it); `icpl serve` applies the migrations first and prints the participant link.

@@ -6,6 +6,8 @@ import hashlib
 from dataclasses import dataclass
 
 from sqlalchemy import select
+from sqlalchemy.dialects.postgresql import insert as postgresql_insert
+from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 from sqlalchemy.orm import Session
 
 from server.db.base import utc_now
@@ -41,11 +43,17 @@ def study_version(session: Session, digest: str) -> LoadedStudy:
 
 
 def store_study(session: Session, study: LoadedStudy) -> None:
-    """Record a study version (once per hash)."""
-    if session.get(StudyVersion, study.hash) is None:
-        info = study.definition.study
-        session.add(StudyVersion(hash=study.hash, name=info.name, version=info.version, source=study.source))
-        session.flush()
+    """Record a study version (once per hash) and lock its row until the transaction ends.
+
+    The insert does nothing when the row exists, so concurrent first joins do not collide; the
+    row lock serialises joins on PostgreSQL (on SQLite ``BEGIN IMMEDIATE`` already does), so
+    each join's counterbalancing counts every participant who joined before it.
+    """
+    info = study.definition.study
+    insert = postgresql_insert if session.get_bind().dialect.name == "postgresql" else sqlite_insert
+    values = {"name": info.name, "version": info.version, "source": study.source, "created_at": utc_now()}
+    session.execute(insert(StudyVersion).values(hash=study.hash, **values).on_conflict_do_nothing())
+    session.execute(select(StudyVersion.hash).where(StudyVersion.hash == study.hash).with_for_update())
 
 
 def plans_for(participant: Participant, study: LoadedStudy) -> tuple[BlockPlan, ...]:

@@ -28,7 +28,7 @@ from study.domains.decluttering import (
     step_outcome,
 )
 from study.game import ICPLGame
-from study.robots.base import Step
+from study.robots.base import Decision, Step
 from study.robots.registry import make_human, make_robot
 from tests.server.helpers import reading
 
@@ -154,6 +154,22 @@ def _scripted_action(game: ICPLGame, mode: str, s: int) -> int:
     return heavy[0] if heavy else noop
 
 
+def _stored_floats(values: object) -> list[float | None] | None:
+    if values is None:
+        return None
+    return [float(v) if np.isfinite(v) else None for v in np.asarray(values, dtype=float)]
+
+
+def _check_decision(row: StepRecord, decision: Decision) -> None:
+    """The stored robot action and its whole explanation are the uninterrupted run's decision."""
+    assert row.robot_action == decision.action
+    assert row.robot_scores == (_stored_floats(decision.scores) or [])
+    assert row.belief == _stored_floats(decision.belief)
+    assert row.predicted_human == _stored_floats(decision.predicted_human)
+    assert row.information_gain == _stored_floats(decision.information_gain)
+    assert row.alpha == (None if decision.alpha is None else float(decision.alpha))
+
+
 def check_replay(stored: Stored, config: BotConfig, bot_index: int) -> None:
     """The stored steps are those of an uninterrupted run with the same seeds (see module doc)."""
     p = stored.participant
@@ -186,7 +202,7 @@ def check_replay(stored: Stored, config: BotConfig, bot_index: int) -> None:
                     game, stored.definition.training[block.block_index].partner, s
                 )
             else:
-                assert row.robot_action == robot.decide(robot_state, s).action
+                _check_decision(row, robot.decide(robot_state, s))
             rng = np.random.default_rng([config.seed, bot_index, row.seq])
             assert row.human_action == int(rng.choice(game.n_human_actions, p=human.policy(human_state, s)))
             assert row.state_after == int(np.argmax(game.T[s, row.robot_action, row.human_action]))

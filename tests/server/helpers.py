@@ -1,8 +1,13 @@
-"""Real parts for the server tests: study files, migrated SQLite files, uvicorn subprocesses."""
+"""Real parts for the server tests: study files, migrated databases, uvicorn subprocesses.
+
+A database is a SQLite file in the test's folder, or a fresh database on the PostgreSQL server
+named by ``ICPL_TEST_POSTGRES_URL`` (which ``.ci/run`` starts on loopback and sets).
+"""
 
 from __future__ import annotations
 
 import os
+import secrets
 import signal
 import socket
 import subprocess
@@ -13,12 +18,16 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import httpx
+from sqlalchemy import create_engine, text
+from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session
 
 from server.db.engine import Database, create_db_engine
 from server.db.migrate import upgrade
 
 REPO = Path(__file__).resolve().parents[2]
+POSTGRES_VARIABLE = "ICPL_TEST_POSTGRES_URL"
+BACKENDS = ("sqlite", "postgresql")
 
 SMALL_STUDY = """
 [study]
@@ -130,6 +139,40 @@ def migrated_url(folder: Path) -> str:
     return url
 
 
+def postgres_url() -> str | None:
+    """The PostgreSQL server the tests may create databases on, if one is configured."""
+    return os.environ.get(POSTGRES_VARIABLE) or None
+
+
+def _postgres_admin(statement: str) -> None:
+    admin = postgres_url()
+    assert admin is not None, f"{POSTGRES_VARIABLE} is not set"
+    engine = create_engine(admin, isolation_level="AUTOCOMMIT")
+    try:
+        with engine.connect() as connection:
+            connection.execute(text(statement))
+    finally:
+        engine.dispose()
+
+
+@contextmanager
+def fresh_database(folder: Path, backend: str) -> Iterator[str]:
+    """A new, migrated database of ``backend`` (``sqlite`` or ``postgresql``), dropped after on PostgreSQL."""
+    if backend == "sqlite":
+        yield migrated_url(folder)
+        return
+    name = f"icpl_test_{secrets.token_hex(6)}"
+    _postgres_admin(f"CREATE DATABASE {name}")
+    admin = postgres_url()
+    assert admin is not None
+    url = make_url(admin).set(database=name).render_as_string(hide_password=False)
+    try:
+        upgrade(url)
+        yield url
+    finally:
+        _postgres_admin(f"DROP DATABASE IF EXISTS {name} WITH (FORCE)")
+
+
 @contextmanager
 def database(url: str) -> Iterator[Database]:
     """The real engine over ``url``."""
@@ -155,7 +198,7 @@ def free_port() -> int:
 
 
 class LiveServer:
-    """A real uvicorn subprocess on 127.0.0.1 over a real SQLite file."""
+    """A real uvicorn subprocess on 127.0.0.1 over a real database (a SQLite file or PostgreSQL)."""
 
     def __init__(self, url: str, study: Path, *, workers: int = 1, port: int | None = None) -> None:
         self.database_url = url
@@ -218,9 +261,12 @@ class LiveServer:
 
 
 @contextmanager
-def live_server(folder: Path, study_text: str = SMALL_STUDY, *, workers: int = 1) -> Iterator[LiveServer]:
-    """A migrated database, a study file and a running server, stopped at the end."""
-    server = LiveServer(migrated_url(folder), write_study(folder, study_text), workers=workers).start()
+def live_server(
+    folder: Path, study_text: str = SMALL_STUDY, *, workers: int = 1, database_url: str | None = None
+) -> Iterator[LiveServer]:
+    """A running server over ``database_url`` (a new SQLite file by default), stopped at the end."""
+    url = database_url or migrated_url(folder)
+    server = LiveServer(url, write_study(folder, study_text), workers=workers).start()
     try:
         yield server
     finally:

@@ -10,8 +10,8 @@ from server.db.migrate import current_revision, downgrade, head_revision, upgrad
 from tests.server.helpers import migrated_url
 
 
-def test_the_models_and_the_migrations_agree(tmp_path: Path):
-    url = migrated_url(tmp_path)
+def test_the_models_and_the_migrations_agree(database_url: str):
+    url = database_url
     engine = create_db_engine(url)
     try:
         with engine.connect() as connection:
@@ -22,8 +22,8 @@ def test_the_models_and_the_migrations_agree(tmp_path: Path):
     assert current_revision(url) == head_revision()
 
 
-def test_the_migrations_revert_and_reapply(tmp_path: Path):
-    url = migrated_url(tmp_path)
+def test_the_migrations_revert_and_reapply(database_url: str):
+    url = database_url
     downgrade(url, "base")
     engine = create_db_engine(url)
     try:

@@ -1,4 +1,4 @@
-"""Two uvicorn workers over one SQLite file serve 20 concurrent bot participants without an error."""
+"""Two uvicorn workers over one database serve 20 concurrent bot participants without an error."""
 
 from collections import Counter
 
@@ -12,9 +12,9 @@ from tests.server.helpers import live_server
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
 
-def test_two_workers_serve_twenty_concurrent_bots(tmp_path):
+def test_two_workers_serve_twenty_concurrent_bots(tmp_path, database_url):
     config = BotConfig(seed=31, run="workers")
-    with live_server(tmp_path, workers=2) as server:
+    with live_server(tmp_path, workers=2, database_url=database_url) as server:
         results = run_bots(server.url, 20, 20, config)
     assert len(results) == 20
     assert sum(r.retries for r in results) == 0
