@@ -4,9 +4,10 @@ Runs ``icpl simulate --experiment figures2-3`` (100 configurations x every robot
 β in {inf, 1} x 6 rounds) as a subprocess with ``--workers`` processes, then the same grid with
 one robot at a time to show where the time goes. Robots missing from the registry are left out
 and named. The machine's load average is recorded beside each time, since other work on the
-same cores slows a run down. Writes ``benchmarks/results/simulate_grid.md``.
+same cores slows a run down. Writes ``benchmarks/results/simulate_grid.md``, or
+``simulate_grid_<robots>.md`` for a ``--robots`` subset.
 
-Run: ``.venv/bin/python benchmarks/simulate_grid.py [--workers W] [--preset NAME] [--no-per-robot]``
+Run: ``python benchmarks/simulate_grid.py [--robots LIST] [--workers W] [--preset P] [--no-per-robot]``
 """
 
 from __future__ import annotations
@@ -42,10 +43,13 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--preset", default="paper")
     parser.add_argument("--no-per-robot", action="store_true")
+    parser.add_argument("--robots", help="a comma-separated subset of the experiment's robots")
     args = parser.parse_args()
     experiment = get_experiment("figures2-3")
-    robots = tuple(r for r in experiment.robots if r in ROBOTS)
-    missing = [r for r in experiment.robots if r not in ROBOTS]
+    wanted = experiment.robots if args.robots is None else tuple(args.robots.split(","))
+    robots = tuple(r for r in wanted if r in ROBOTS)
+    missing = [r for r in wanted if r not in ROBOTS]
+    out = OUT if args.robots is None else OUT.with_name(f"simulate_grid_{'_'.join(robots)}.md")
     lines = [
         "# Full Figure 2 + Figure 3 grid: wall time of `icpl simulate --experiment figures2-3`",
         "",
@@ -62,9 +66,9 @@ def main() -> None:
         seconds, load = timed_run(subset, args.workers, args.preset)
         lines.append(f"| {','.join(subset)} | {seconds:.1f} | {load:.2f} |")
         print(lines[-1], flush=True)
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text("\n".join(lines) + "\n")
-    print(f"wrote {OUT}")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines) + "\n")
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":
