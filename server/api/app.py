@@ -48,6 +48,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(participants.router)
     app.include_router(pages.router)
     app.include_router(experimenter.router)
+    app.include_router(experimenter.pages)
     if static_dir is not None:
         app.mount("/static", StaticFiles(directory=static_dir), name="static")
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)

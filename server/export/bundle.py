@@ -145,6 +145,7 @@ def build_bundle(session: Session, current: LoadedStudy, options: ExportOptions)
     files: dict[str, bytes] = {}
     for name, columns in codebook.items():
         _check(name, columns, rows[name])
+        rows[name] = [{c.name: row[c.name] for c in columns} for row in rows[name]]
         files[f"{name}.csv"] = _csv(columns, rows[name])
     files["codebook.csv"] = _codebook_csv(codebook)
     files["codebook.md"] = _codebook_md(codebook)

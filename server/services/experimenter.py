@@ -1,4 +1,4 @@
-"""The experimenter's credential (a bearer token, stored hashed) and the participant listing."""
+"""The experimenter's credential (a bearer token, stored hashed), the participant listing, exclusion."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from server.db.base import utc_now
 from server.db.models import ExperimenterCredential, Participant, StepRecord
 from server.schemas import ParticipantSummary
 from server.services.context import token_hash
-from server.services.errors import UnauthorizedError
+from server.services.errors import NotFoundError, UnauthorizedError
 
 
 def issue_token(session: Session, *, rotate: bool) -> str | None:
@@ -71,3 +71,23 @@ def list_participants(session: Session, *, limit: int, offset: int) -> list[Part
         )
         for p, n in session.execute(query).all()
     ]
+
+
+def set_exclusion(session: Session, public_id: str, *, excluded: bool, reason: str) -> Participant:
+    """Mark a participant excluded (with a reason) or include them again; nothing is ever deleted.
+
+    Marking an excluded participant again keeps the first time and updates the reason.
+    """
+    participant = session.execute(
+        select(Participant).where(Participant.public_id == public_id).with_for_update()
+    ).scalar_one_or_none()
+    if participant is None:
+        raise NotFoundError("unknown participant")
+    if excluded:
+        participant.excluded_at = participant.excluded_at or utc_now()
+        participant.exclusion_reason = reason.strip() or None
+    else:
+        participant.excluded_at = None
+        participant.exclusion_reason = None
+    session.flush()
+    return participant

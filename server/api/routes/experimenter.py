@@ -1,32 +1,56 @@
-"""The experimenter's routes, behind the bearer token printed at first start."""
+"""The experimenter's routes, behind the bearer token printed at first start.
+
+Every ``/api/experimenter`` route answers 401 without ``Authorization: Bearer <token>``. The
+dashboard page itself (``/experimenter``) is code only, with no participant data in it: it asks
+for the token and sends it with every request (browsers never attach a bearer token on their
+own, so no other site can make a request with it).
+"""
 
 from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, Header, Query
+from fastapi import APIRouter, Depends, Header, Path, Query, Request
+from fastapi.responses import FileResponse, HTMLResponse, Response
+from sqlalchemy.orm import Session
 
-from server.api.deps import ReadSession
+from server.api.deps import CurrentStudy, ReadSession, WriteSession
 from server.api.errors import responses
+from server.export.bundle import ExportOptions, build_bundle
+from server.export.views import ExclusionIn, Overview, ParticipantRow, SessionDetail
 from server.schemas import ParticipantSummary
-from server.services.experimenter import check_token, list_participants
+from server.services import dashboard
+from server.services.experimenter import check_token, list_participants, set_exclusion
 
 router = APIRouter(prefix="/api/experimenter", tags=["experimenter"])
+pages = APIRouter(tags=["experimenter"])
+
+Authorization = Annotated[str | None, Header(max_length=200)]
+PublicId = Annotated[str, Path(min_length=8, max_length=32, pattern=r"^[0-9a-f]+$")]
+IdleMinutes = Annotated[float | None, Query(gt=0, le=7 * 24 * 60)]
+READ_ERRORS = responses(401, 422, 503)
 
 
-def experimenter(
-    session: ReadSession, authorization: Annotated[str | None, Header(max_length=200)] = None
-) -> None:
-    """401 unless the request carries ``Authorization: Bearer <experimenter token>``."""
+def _check(session: Session, authorization: str | None) -> None:
     scheme, _, token = (authorization or "").partition(" ")
     check_token(session, token.strip() if scheme.lower() == "bearer" else None)
 
 
+def experimenter(session: ReadSession, authorization: Authorization = None) -> None:
+    """401 unless the request carries ``Authorization: Bearer <experimenter token>``."""
+    _check(session, authorization)
+
+
+def experimenter_writing(session: WriteSession, authorization: Authorization = None) -> None:
+    """The same check, inside the request's write transaction."""
+    _check(session, authorization)
+
+
+Reader = [Depends(experimenter)]
+
+
 @router.get(
-    "/participants",
-    response_model=list[ParticipantSummary],
-    dependencies=[Depends(experimenter)],
-    responses=responses(401, 422, 503),
+    "/participants", response_model=list[ParticipantSummary], dependencies=Reader, responses=READ_ERRORS
 )
 def participants(
     session: ReadSession,
@@ -35,3 +59,96 @@ def participants(
 ) -> list[ParticipantSummary]:
     """Every participant, newest first."""
     return list_participants(session, limit=limit, offset=offset)
+
+
+@router.get("/overview", response_model=Overview, dependencies=Reader, responses=READ_ERRORS)
+def overview(session: ReadSession, study: CurrentStudy, idle_minutes: IdleMinutes = None) -> Overview:
+    """Participants by status with their progress, and the Latin square's fill (the dashboard polls it)."""
+    return dashboard.overview(session, study, idle_minutes)
+
+
+@router.get(
+    "/participants/{public_id}",
+    response_model=SessionDetail,
+    dependencies=Reader,
+    responses=responses(401, 404, 422, 503),
+)
+def session_detail(
+    public_id: PublicId, session: ReadSession, study: CurrentStudy, idle_minutes: IdleMinutes = None
+) -> SessionDetail:
+    """One session: % of optimal per partner and round, every step with the robot's belief."""
+    return dashboard.session_detail(session, study, public_id, idle_minutes)
+
+
+@router.post(
+    "/participants/{public_id}/exclusion",
+    response_model=ParticipantRow,
+    dependencies=[Depends(experimenter_writing)],
+    responses=responses(401, 404, 413, 422, 503),
+)
+def exclusion(
+    public_id: PublicId, request: ExclusionIn, session: WriteSession, study: CurrentStudy
+) -> ParticipantRow:
+    """Mark a participant excluded (kept in the data with the flag) or include them again."""
+    set_exclusion(session, public_id, excluded=request.excluded, reason=request.reason)
+    return dashboard.session_detail(session, study, public_id, None).participant
+
+
+def _options(include_bots: bool, include_excluded: bool, idle_minutes: float | None) -> ExportOptions:
+    return ExportOptions(
+        include_bots=include_bots, include_excluded=include_excluded, idle_minutes=idle_minutes
+    )
+
+
+@router.get(
+    "/export.zip",
+    dependencies=Reader,
+    responses={**READ_ERRORS, 200: {"content": {"application/zip": {}}, "description": "The export bundle"}},
+    response_class=Response,
+)
+def export_zip(
+    session: ReadSession,
+    study: CurrentStudy,
+    include_bots: bool = False,
+    include_excluded: bool = False,
+    idle_minutes: IdleMinutes = None,
+) -> Response:
+    """The whole export bundle as one ZIP file (what ``icpl export`` writes)."""
+    bundle = build_bundle(session, study, _options(include_bots, include_excluded, idle_minutes))
+    headers = {"Content-Disposition": 'attachment; filename="icpl-export.zip"', "Cache-Control": "no-store"}
+    return Response(bundle.zip(), media_type="application/zip", headers=headers)
+
+
+@router.get(
+    "/export.json",
+    dependencies=Reader,
+    responses={
+        **READ_ERRORS,
+        200: {"content": {"application/json": {}}, "description": "The export as JSON"},
+    },
+    response_class=Response,
+)
+def export_json(
+    session: ReadSession,
+    study: CurrentStudy,
+    include_bots: bool = False,
+    include_excluded: bool = False,
+    idle_minutes: IdleMinutes = None,
+) -> Response:
+    """The JSON form of the export: the manifest, the codebook and every table."""
+    bundle = build_bundle(session, study, _options(include_bots, include_excluded, idle_minutes))
+    return Response(
+        bundle.files["export.json"], media_type="application/json", headers={"Cache-Control": "no-store"}
+    )
+
+
+@pages.get("/experimenter", response_class=HTMLResponse, responses=responses(404))
+def dashboard_page(request: Request) -> Response:
+    """The dashboard page (code only: it asks for the token, then reads everything over the API)."""
+    folder = request.app.state.static_dir
+    page = folder / "experimenter" / "index.html" if folder else None
+    if page is None or not page.is_file():
+        return HTMLResponse(
+            "<!doctype html><p>The dashboard is not installed (no static/experimenter/).</p>", 404
+        )
+    return FileResponse(page, headers={"Cache-Control": "no-store"})

@@ -1,0 +1,163 @@
+"""The JSON the experimenter's dashboard reads (Pydantic), built from the same records as the export."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Annotated
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class StatusCounts(BaseModel):
+    """How many participants are in each status; ``bots`` and ``excluded`` count across statuses."""
+
+    total: int
+    in_progress: int
+    completed: int
+    abandoned: int
+    declined: int
+    bots: int
+    excluded: int
+
+
+class ParticipantRow(BaseModel):
+    """One participant in the dashboard's list.
+
+    ``block`` is the 0-based block the participant is in, of ``blocks``; ``partner`` the 1-based
+    partner position reached, of ``partners`` (0 before the first partner).
+    """
+
+    public_id: str
+    status: str
+    stage: str
+    is_bot: bool
+    excluded: bool
+    exclusion_reason: str | None
+    prolific_pid: str | None
+    study_id: str | None
+    session_id: str | None
+    study_hash: str
+    square_row: int | None
+    partner_order: list[str]
+    block: int
+    blocks: int
+    partner: int
+    partners: int
+    steps: int
+    created_at: datetime
+    active_at: datetime
+    completed_at: datetime | None
+
+
+class SquareRow(BaseModel):
+    """One row of the current study's Latin square and who was assigned to it."""
+
+    row: int
+    order: list[str]
+    completed: int
+    in_progress: int
+    abandoned: int
+    bots: int
+    excluded: int
+
+
+class Overview(BaseModel):
+    """Everything the dashboard's first screen shows."""
+
+    generated_at: datetime
+    idle_minutes: float
+    study_hash: str
+    partners: list[str]
+    counts: StatusCounts
+    participants: list[ParticipantRow]
+    square: list[SquareRow]
+
+
+class RoundView(BaseModel):
+    """One finished round: the team return and the % of optimal."""
+
+    round: int
+    team_return: float
+    optimum: float
+    pct_optimal: float
+    steps: int
+
+
+class StepView(BaseModel):
+    """One stored step with what the robot believed when it chose its action."""
+
+    seq: int
+    round: int
+    step: int
+    counts_before: list[int]
+    counts_after: list[int]
+    robot_action: int
+    human_action: int
+    reward_task: float
+    reward_robot: float
+    reward_human: float
+    reward_team: float
+    belief: list[float | None] | None
+    information_gain: list[float | None] | None
+    alpha: float | None
+    predicted_human: list[float | None] | None
+    response_time_ms: float | None
+
+
+class ObjectTypeInfo(BaseModel):
+    """An object type of a block as the participant saw it (the replay draws it the same way)."""
+
+    index: int
+    name: str
+    heavy: bool
+    fragile: bool
+    color: str
+    your_reward: float
+    robot_reward: float
+    start: int
+    remaining: int
+
+
+class BlockView(BaseModel):
+    """One block of a session: the partner, its rounds, its steps and the hypotheses."""
+
+    block: int
+    kind: str
+    partner: str
+    label: str
+    robot: str
+    position: int | None
+    optimum: float
+    contested: str
+    actions: list[str]
+    hypotheses: list[str]
+    true_hypothesis: int
+    object_types: list[ObjectTypeInfo]
+    rounds: list[RoundView]
+    steps: list[StepView]
+
+
+class LikertAnswer(BaseModel):
+    """One Likert answer about a partner."""
+
+    block: int
+    item: str
+    value: int
+
+
+class SessionDetail(BaseModel):
+    """One participant's whole session."""
+
+    participant: ParticipantRow
+    blocks: list[BlockView]
+    likert: list[LikertAnswer]
+    events: dict[str, int]
+
+
+class ExclusionIn(BaseModel):
+    """Mark a participant excluded (or not); the data stay, with the flag."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    excluded: bool
+    reason: Annotated[str, Field(max_length=200)] = ""
