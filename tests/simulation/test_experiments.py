@@ -57,6 +57,14 @@ def test_experiments_follow_the_paper():
     assert (get_experiment("figure2").configs, get_experiment("figure2").rounds) == (100, 6)
 
 
+def test_the_full_grid_is_figures_2_and_3_together():
+    grid, two, three = (get_experiment(n) for n in ("figures2-3", "figure2", "figure3"))
+    assert grid.betas == two.betas + three.betas
+    assert (
+        dataclasses.replace(grid, name="figure2", figure=two.figure, claim=two.claim, betas=two.betas) == two
+    )
+
+
 def test_robot_settings_come_from_the_preset_unless_fixed():
     for preset in PRESETS.values():
         settings = settings_for(get_experiment("figure2"), preset=preset.name)

@@ -45,7 +45,11 @@ def read_csv(path):
         return list(csv.DictReader(handle))
 
 
-@pytest.mark.parametrize("name", sorted(EXPERIMENTS))
+PAPER_EXPERIMENTS = sorted(set(EXPERIMENTS) - {"figures2-3"})
+"""Every experiment but the union of Figures 2 and 3 (whose definition ``test_experiments`` checks)."""
+
+
+@pytest.mark.parametrize("name", PAPER_EXPERIMENTS)
 def test_each_experiment_writes_its_outputs_and_is_the_same_on_one_or_two_workers(tmp_path, name, capsys):
     one, two = tmp_path / "one", tmp_path / "two"
     assert simulate(one, *tiny(name), "--workers", "1", "--seed", "7") == 0
