@@ -1,7 +1,7 @@
 // The dashboard's entry: sign in with the experimenter token, then the overview (#/) or one
 // session (#/p/<public id>). Every text goes into the page through textContent (dom.js).
 
-import { h } from "/static/js/dom.js";
+import { h } from "./dom.js";
 import { Unauthorized, get, setToken, token } from "./api.js";
 import { showOverview } from "./overview.js";
 import { showSession } from "./session.js";

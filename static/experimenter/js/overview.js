@@ -1,7 +1,7 @@
 // The overview: participants by status (live: polled every few seconds, no reload), the
 // Latin square's fill, and the export download.
 
-import { h } from "/static/js/dom.js";
+import { h } from "./dom.js";
 import { Unauthorized, download, get } from "./api.js";
 
 const POLL_MS = 3000;

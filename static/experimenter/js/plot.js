@@ -2,7 +2,7 @@
 // the chosen actions and, for BaISL, the information gain), and the belief at one step as bars.
 // Every label is set with textContent (svg() from dom.js).
 
-import { h, svg } from "/static/js/dom.js";
+import { h, svg } from "./dom.js";
 
 export const COLORS = ["#0b57a4", "#c2410c", "#15803d", "#7e22ce", "#b91c1c", "#0f766e", "#a16207", "#be185d"];
 const NOOP = "#9aa0a6";
@@ -45,7 +45,7 @@ export function beliefPlot(block, onPick) {
   const W = 960, left = 48, right = 12, top = 14, plotH = 170;
   const gain = hasGain(steps);
   const stripY = top + plotH + 22;
-  const gainY = stripY + 40;
+  const gainY = stripY + 56;
   const H = gain ? gainY + 70 : stripY + 40;
   const n = Math.max(1, steps.length);
   const dx = (W - left - right) / n;
@@ -87,7 +87,7 @@ export function beliefPlot(block, onPick) {
     root.append(cell);
   });
   if (gain) {
-    const values = steps.map((s) => (Array.isArray(s.information_gain) ? s.information_gain[s.robot_action] ?? 0 : 0));
+    const values = steps.map((s) => Math.max(0, Array.isArray(s.information_gain) ? s.information_gain[s.robot_action] ?? 0 : 0));
     const max = Math.max(1e-12, ...values);
     root.append(svg("text", { x: 4, y: gainY - 6, text: `information gain of the chosen action (BaISL; max ${max.toFixed(3)} nats)` }));
     values.forEach((v, i) => root.append(svg("rect", { x: x(i) - dx * 0.35, y: gainY + 50 * (1 - v / max), width: dx * 0.7, height: 50 * (v / max), class: "gain" })));

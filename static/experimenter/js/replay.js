@@ -1,7 +1,7 @@
 // Replay: step through a stored block in the participant's own game view (both arms and the
 // objects, /static/js/game/scene.js), with the robot's belief at that step beside it.
 
-import { h } from "/static/js/dom.js";
+import { h } from "./dom.js";
 import { createScene } from "/static/js/game/scene.js";
 import { actionName, whoCleared } from "/static/js/game/explain.js";
 import { beliefBars } from "./plot.js";
@@ -22,6 +22,8 @@ function resultOf(step) {
 export function createReplay(block, start = 0) {
   const types = block.object_types;
   const scene = createScene({ object_types: types.map((t) => ({ ...t })), partner_label: block.label });
+  const you = scene.element.querySelector(".station.left .station-label strong");
+  if (you) you.textContent = "Participant";
   const counter = h("span.counter", { "aria-live": "polite" });
   const info = h("div.box.step-info");
   const bars = h("div.box");
@@ -38,20 +40,21 @@ export function createReplay(block, start = 0) {
     prev.disabled = i === 0;
     next.disabled = i >= block.steps.length - 1;
     counter.textContent = `Step ${i + 1} of ${block.steps.length} \u00b7 round ${step.round}, step ${step.step}`;
-    scene.update(step.counts_before);
-    const human = scene.element.querySelector(`button.object[data-type="${step.human_action}"]`) ?? scene.element.querySelector("button.wait");
-    scene.lock(step.human_action, human);
-    await scene.reveal(resultOf(step), whoCleared(step, types, block.contested));
-    scene.element.querySelector('.chip[data-agent="human"]').textContent = `Participant: ${actionName(types, step.human_action)}`;
     info.replaceChildren(
       h("p.where", { text: `Round ${step.round}, step ${step.step}` }),
       h("p", { text: `Robot: ${actionName(types, step.robot_action)} \u00b7 participant: ${actionName(types, step.human_action)}` }),
       h("p", { text: `Team reward ${step.reward_team} (task ${step.reward_task}, robot ${step.reward_robot}, participant ${step.reward_human})` }),
-      h("p", { text: `Objects left: ${step.counts_after.join(" / ")}` }),
+      h("p", { text: `Objects left after: ${step.counts_after.join(" / ")}` }),
       step.response_time_ms === null ? null : h("p", { text: `Response time ${Math.round(step.response_time_ms)} ms` }),
       step.alpha === null ? null : h("p", { text: `\u03b1 = ${step.alpha.toFixed(3)}` }),
     );
     bars.replaceChildren(h("h2", { text: "The robot's belief when it chose" }), beliefBars(block, step));
+    scene.update(step.counts_before);
+    const human = scene.element.querySelector(`button.object[data-type="${step.human_action}"]`) ?? scene.element.querySelector("button.wait");
+    scene.lock(step.human_action, human);
+    await scene.reveal(resultOf(step), whoCleared(step, types, block.contested));
+    const chip = scene.element.querySelector('.chip[data-agent="human"]');
+    if (chip) chip.textContent = `Participant: ${actionName(types, step.human_action)}`;
   }
 
   function show(i) {

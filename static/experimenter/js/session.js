@@ -1,7 +1,7 @@
 // One participant's session: per partner and round the % of optimal, the belief plot with the
 // chosen actions (and BaISL's information gain), the replay, and marking the participant excluded.
 
-import { h } from "/static/js/dom.js";
+import { h } from "./dom.js";
 import { get, post } from "./api.js";
 import { beliefPlot, hypothesisLegend } from "./plot.js";
 import { createReplay } from "./replay.js";
@@ -73,7 +73,11 @@ export function showSession(app, publicId, failed) {
       { dataset: { block: String(block.block), partner: block.partner } },
       h("h3", { text: block.kind === "partner" ? `Partner ${block.position}: ${block.label} (${block.partner}, robot ${block.robot})` : `Training: ${block.label} (${block.partner})` }),
       rounds(block),
-      block.steps.length ? beliefPlot(block, (i) => openReplay(block, i)) : h("p", { text: "No steps yet." }),
+      block.kind !== "partner"
+        ? h("p", { text: `${block.steps.length} steps with the scripted training partner.` })
+        : block.steps.length
+          ? beliefPlot(block, (i) => openReplay(block, i))
+          : h("p", { text: "No steps yet." }),
       block.kind === "partner" ? hypothesisLegend(block) : null,
       block.steps.length ? h("button.secondary.replay-button", { type: "button", text: "Replay this block", on: { click: () => openReplay(block) } }) : null,
     );
@@ -90,7 +94,7 @@ export function showSession(app, publicId, failed) {
         head(detail),
         replaySlot,
         h("h2", { text: "Blocks" }),
-        detail.blocks.map(blockView),
+        ...detail.blocks.map(blockView),
       );
     } catch (error) {
       if (!stopped) failed(error);
