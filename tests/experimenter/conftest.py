@@ -135,6 +135,12 @@ class Study:
     person: str
     person_steps: int
     folder: Path
+    late: list[BotResult]
+
+    @property
+    def players(self) -> list[BotResult]:
+        """Every bot that played a whole session (the late ones a test added included)."""
+        return [*self.bots, self.formula, *self.late]
 
     @property
     def url(self) -> str:
@@ -190,7 +196,7 @@ def study(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Study]:
         finally:
             client.close()
         person, steps = _person(server.url)
-        yield Study(server, token, bots, formula, person, steps, folder)
+        yield Study(server, token, bots, formula, person, steps, folder, [])
 
 
 @pytest.fixture(scope="session")

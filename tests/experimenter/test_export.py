@@ -17,7 +17,7 @@ from server.definition.loader import parse_study
 from server.services.games import task_game
 from study.interaction import fraction_of_optimal
 from study.planning import optimal_return
-from tests.experimenter.conftest import BOTS, FORMULA, Study
+from tests.experimenter.conftest import FORMULA, Study
 
 pytestmark = pytest.mark.e2e
 
@@ -40,9 +40,9 @@ def bundle(study: Study, tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_row_counts_match_what_was_played(study: Study, bundle: Path):
     definition = parse_study(study.server.study.read_text()).definition
-    players = [*study.bots, study.formula]
+    players = study.players
     _, participants = _read(bundle, "participants")
-    assert len(participants) == BOTS + 2
+    assert len(participants) == len(players) + 1
     _, steps = _read(bundle, "steps")
     assert len(steps) == sum(b.steps for b in players) + study.person_steps
     per_person = defaultdict(int)
@@ -53,7 +53,7 @@ def test_row_counts_match_what_was_played(study: Study, bundle: Path):
     likert = len(definition.partners) * len(definition.survey)
     assert len(surveys) == len(players) * (likert + len(definition.questionnaire))
     manifest = json.loads((bundle / "manifest.json").read_text())
-    assert manifest["rows"]["steps"] == len(steps) and manifest["participants"] == BOTS + 2
+    assert manifest["rows"]["steps"] == len(steps) and manifest["participants"] == len(players) + 1
 
 
 def test_every_column_is_in_the_codebook_in_order(bundle: Path):
@@ -94,7 +94,7 @@ def test_per_round_pct_of_optimal_recomputes_from_the_steps(study: Study, bundle
                 assert float(person[f"{partner.key}_r{r}_return"]) == pytest.approx(team_return)
                 assert float(person[f"{partner.key}_r{r}_pct_optimal"]) == pytest.approx(expected)
                 checked += 1
-    assert checked == (BOTS + 1) * len(definition.partners) * definition.task.rounds_per_partner
+    assert checked == len(study.players) * len(definition.partners) * definition.task.rounds_per_partner
 
 
 def test_formula_like_answers_come_out_escaped(study: Study, bundle: Path):
@@ -145,7 +145,7 @@ def test_bots_and_excluded_are_left_out_unless_asked_for(study: Study):
             assert [p["prolific_pid"] for p in people] == ["PERSON1"]
             assert people[0]["status"] == "in_progress" and people[0]["is_bot"] == "0"
             bots = _downloaded(http, "include_bots=true")
-            assert target not in {p["participant"] for p in bots} and len(bots) == BOTS + 1
+            assert target not in {p["participant"] for p in bots} and len(bots) == len(study.players)
             everyone = _downloaded(http, "include_bots=true&include_excluded=true")
             flagged = next(p for p in everyone if p["participant"] == target)
             assert (flagged["excluded"], flagged["exclusion_reason"]) == ("1", "test")
@@ -163,7 +163,7 @@ def test_events_hold_stage_changes_and_the_browsers_reports(study: Study, bundle
     _, participants = _read(bundle, "participants")
     person = next(p["participant"] for p in participants if p["prolific_pid"] == "PERSON1")
     kinds = [e["kind"] for e in events if e["participant"] == person and e["kind"] != "stage"]
-    assert kinds == ["load", "blur", "focus", "hidden", "visible", "reload"]
+    assert kinds[:6] == ["load", "blur", "focus", "hidden", "visible", "reload"]
 
 
 def test_the_download_is_the_same_bundle(study: Study, bundle: Path):

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.experimenter.conftest import BOTS, Study
+from tests.experimenter.conftest import Study
 from tests.server.helpers import REPO
 
 pytestmark = pytest.mark.e2e
@@ -26,7 +26,7 @@ def test_the_report_renders_from_the_export(study: Study, tmp_path: Path):
         text=True,
         check=True,
     )
-    assert f"Report of {BOTS + 2} participants" in done.stdout
+    assert f"Report of {len(study.players) + 1} participants" in done.stdout
     figures = sorted((bundle / "report" / "figures").iterdir())
     assert [f.name for f in figures] == [
         "likert_by_partner.png",
@@ -36,7 +36,9 @@ def test_the_report_renders_from_the_export(study: Study, tmp_path: Path):
     assert all(f.read_bytes().startswith(PNG) and f.stat().st_size > 10_000 for f in figures)
     page = (bundle / "report" / "report.md").read_text()
     assert "| baisl (Robot Blue) |" in page and "| bal (Robot Green) |" in page
-    assert "(n=13)" in page and "fluency: The robot and I worked fluently together." in page
+    assert (
+        f"(n={len(study.players)})" in page and "fluency: The robot and I worked fluently together." in page
+    )
     html = (bundle / "report" / "report.html").read_text()
     assert "<img src='figures/pct_optimal_by_round.png'" in html and "=HYPERLINK" not in html
 
