@@ -4,17 +4,19 @@ from __future__ import annotations
 
 from alembic import context
 
-from server.db.base import Base
+from server.db import models
 from server.db.engine import create_db_engine
 from server.settings import Settings
 
 config = context.config
+metadata = models.Base.metadata
+"""Every table, registered by importing ``server.db.models`` (``Base`` alone has none)."""
 url = config.get_main_option("sqlalchemy.url") or Settings().database_url
 
 
 def run_offline() -> None:
     """Emit SQL without a database connection."""
-    context.configure(url=url, target_metadata=Base.metadata, literal_binds=True, render_as_batch=True)
+    context.configure(url=url, target_metadata=metadata, literal_binds=True, render_as_batch=True)
     with context.begin_transaction():
         context.run_migrations()
 
@@ -25,7 +27,7 @@ def run_online() -> None:
     try:
         with engine.connect() as connection:
             context.configure(
-                connection=connection, target_metadata=Base.metadata, render_as_batch=True, compare_type=True
+                connection=connection, target_metadata=metadata, render_as_batch=True, compare_type=True
             )
             with context.begin_transaction():
                 context.run_migrations()

@@ -10,17 +10,25 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Annotated
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
+
+def _integral(value: object) -> object:
+    """JSON's ``9.0`` is the integer 9 (as JSON Schema reads it); anything else meets the strict check."""
+    return int(value) if isinstance(value, float) and value.is_integer() else value
+
+
+Integer = Annotated[int, BeforeValidator(_integral)]
+"""An integer field of a request body: a JSON number with no fraction, never a string or a boolean."""
 Identifier = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.:-]+$")]
 ItemKey = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_-]*$")]
 Millis = Annotated[float, Field(ge=0, le=86_400_000, allow_inf_nan=False)]
 
 
 class In(BaseModel):
-    """A request body: unknown keys are errors."""
+    """A request body: unknown keys are errors, and so is a value of another JSON type (no coercion)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
 
 
 class JoinIn(In):
@@ -41,7 +49,7 @@ class ConsentIn(In):
 class StepIn(In):
     """The human's action for the open step, with the client's response time."""
 
-    action: int = Field(ge=0, le=63)
+    action: Integer = Field(ge=0, le=63)
     response_time_ms: Millis | None = None
 
 
@@ -49,7 +57,7 @@ class SurveyAnswerIn(In):
     """One Likert answer."""
 
     item: ItemKey
-    value: int = Field(ge=0, le=20)
+    value: Integer = Field(ge=0, le=20)
     response_time_ms: Millis | None = None
 
 

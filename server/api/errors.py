@@ -10,11 +10,14 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from sqlalchemy.exc import IntegrityError, OperationalError
+from starlette.exceptions import HTTPException
 
 from server.schemas import Message
 from server.services.errors import DomainError
 
 MAX_LOCATION = 60
+UNPARSABLE = "There was an error parsing the body"
+"""FastAPI's 400 for a body it cannot decode (not UTF-8); answered as the 422 of any malformed JSON."""
 
 
 def _short(message: str, status: int) -> JSONResponse:
@@ -44,6 +47,12 @@ def install(app: FastAPI) -> None:
         assert isinstance(error, RequestValidationError)
         return _short(validation_message(error), 422)
 
+    async def http(_: Request, error: Exception) -> JSONResponse:
+        assert isinstance(error, HTTPException)
+        if error.status_code == 400 and error.detail == UNPARSABLE:
+            return _short("invalid request: body: not valid JSON", 422)
+        return JSONResponse({"detail": error.detail}, status_code=error.status_code, headers=error.headers)
+
     async def integrity(_: Request, __: Exception) -> JSONResponse:
         return _short("the request conflicted with a concurrent one; retry it", 409)
 
@@ -52,6 +61,7 @@ def install(app: FastAPI) -> None:
 
     app.add_exception_handler(DomainError, domain)
     app.add_exception_handler(RequestValidationError, invalid)
+    app.add_exception_handler(HTTPException, http)
     app.add_exception_handler(IntegrityError, integrity)
     app.add_exception_handler(OperationalError, busy)
 

@@ -8,9 +8,13 @@ sends the same request again.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Any
 
 import httpx
+
+Observer = Callable[[str, str, int, float], None]
+"""Told of every answered request: the method, the path, the status and the seconds it took."""
 
 
 class BotError(RuntimeError):
@@ -23,11 +27,13 @@ class RetryingClient:
     Args:
         base_url: the server, e.g. ``http://127.0.0.1:8000``.
         patience: how many seconds one request may keep failing before giving up.
+        observer: called after every answered request (the load benchmark records latencies).
     """
 
-    def __init__(self, base_url: str, *, patience: float = 60.0) -> None:
+    def __init__(self, base_url: str, *, patience: float = 60.0, observer: Observer | None = None) -> None:
         self._http = httpx.Client(base_url=base_url, timeout=30.0)
         self.patience = patience
+        self.observer = observer
         self.retries = 0
 
     def close(self) -> None:
@@ -39,11 +45,14 @@ class RetryingClient:
         deadline = time.monotonic() + self.patience
         pause = 0.05
         while True:
+            started = time.perf_counter()
             try:
                 response = self._http.request(method, path, json=body)
             except httpx.TransportError as error:
                 reason = type(error).__name__
             else:
+                if self.observer is not None:
+                    self.observer(method, path, response.status_code, time.perf_counter() - started)
                 if response.status_code != 503:
                     if response.status_code >= 400:
                         detail = response.text[:200]

@@ -186,16 +186,22 @@ class Bot:
                     time.monotonic() - started,
                     view["completion"]["code"],
                 )
-            if stage == "consent":
-                view = self.client.post(f"/api/participants/{token}/consent", {"consent": True})
-            elif stage == "instructions":
-                view = self.client.post(f"/api/participants/{token}/instructions")
-            elif stage in ("training", "play"):
-                view = self._step(token, view["task"])
-            elif stage == "survey":
-                view = self._survey(token, view["survey"])
-            elif stage == "questionnaire":
-                view = self._questionnaire(token, view["questionnaire"])
-            else:
-                raise BotError(f"bot {self.index}: unexpected stage {stage!r}")
+            view = self.advance(token, view)
         raise BotError(f"bot {self.index}: the session did not end")
+
+    def advance(self, token: str, view: dict[str, Any]) -> dict[str, Any]:
+        """Do what the page of ``view`` asks (one request) and return the next view."""
+        stage = view["stage"]
+        if stage == "consent":
+            answer: dict[str, Any] = self.client.post(f"/api/participants/{token}/consent", {"consent": True})
+            return answer
+        if stage == "instructions":
+            answer = self.client.post(f"/api/participants/{token}/instructions")
+            return answer
+        if stage in ("training", "play"):
+            return self._step(token, view["task"])
+        if stage == "survey":
+            return self._survey(token, view["survey"])
+        if stage == "questionnaire":
+            return self._questionnaire(token, view["questionnaire"])
+        raise BotError(f"bot {self.index}: unexpected stage {stage!r}")

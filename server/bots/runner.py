@@ -4,21 +4,23 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 
-from server.bots.client import RetryingClient
+from server.bots.client import Observer, RetryingClient
 from server.bots.player import Bot, BotConfig, BotResult
 
 
-def play_one(url: str, config: BotConfig, index: int) -> BotResult:
-    """Play bot ``index``'s whole session against ``url``."""
-    client = RetryingClient(url, patience=config.patience)
+def play_one(url: str, config: BotConfig, index: int, observer: Observer | None = None) -> BotResult:
+    """Play bot ``index``'s whole session against ``url`` (``observer`` sees every answered request)."""
+    client = RetryingClient(url, patience=config.patience, observer=observer)
     try:
         return Bot(client, config, index).play()
     finally:
         client.close()
 
 
-def run_bots(url: str, participants: int, concurrency: int, config: BotConfig) -> list[BotResult]:
+def run_bots(
+    url: str, participants: int, concurrency: int, config: BotConfig, observer: Observer | None = None
+) -> list[BotResult]:
     """Play ``participants`` sessions, ``concurrency`` at a time; the first failure is raised."""
     with ThreadPoolExecutor(max_workers=concurrency) as pool:
-        futures = [pool.submit(play_one, url, config, i) for i in range(participants)]
+        futures = [pool.submit(play_one, url, config, i, observer) for i in range(participants)]
         return [future.result() for future in futures]

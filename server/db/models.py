@@ -13,7 +13,6 @@ from sqlalchemy import (
     JSON,
     BigInteger,
     Boolean,
-    DateTime,
     Float,
     ForeignKey,
     Integer,
@@ -23,9 +22,9 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import Mapped, mapped_column
 
-from server.db.base import Base, utc_now
+from server.db.base import Base, UtcDateTime, utc_now
 
-Stamp = DateTime(timezone=True)
+Stamp = UtcDateTime()
 
 
 class StudyVersion(Base):

@@ -1,13 +1,14 @@
+from datetime import datetime, timedelta, timezone
 from pathlib import Path
 
 from alembic.autogenerate import compare_metadata
 from alembic.runtime.migration import MigrationContext
-from sqlalchemy import inspect
+from sqlalchemy import inspect, select
 
-from server.db.base import Base
 from server.db.engine import create_db_engine
 from server.db.migrate import current_revision, downgrade, head_revision, upgrade
-from tests.server.helpers import migrated_url
+from server.db.models import Base, StudyVersion
+from tests.server.helpers import database, migrated_url
 
 
 def test_the_models_and_the_migrations_agree(database_url: str):
@@ -45,3 +46,13 @@ def test_sqlite_runs_with_wal_full_sync_and_foreign_keys(tmp_path: Path):
     finally:
         engine.dispose()
     assert pragma == {"journal_mode": "wal", "synchronous": 2, "foreign_keys": 1}
+
+
+def test_timestamps_read_back_aware_in_utc(database_url: str):
+    written = datetime(2026, 1, 1, 12, 30, tzinfo=timezone(timedelta(hours=2)))
+    with database(database_url) as db:
+        with db.write() as session:
+            session.add(StudyVersion(hash="0" * 64, name="n", version="1", source="", created_at=written))
+        with db.read() as session:
+            stored = session.execute(select(StudyVersion.created_at)).scalar_one()
+    assert stored == written and stored.tzinfo is not None and stored.utcoffset() == timedelta(0)

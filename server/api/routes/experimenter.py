@@ -55,7 +55,7 @@ Reader = [Depends(experimenter)]
 def participants(
     session: ReadSession,
     limit: Annotated[int, Query(ge=1, le=1000)] = 200,
-    offset: Annotated[int, Query(ge=0)] = 0,
+    offset: Annotated[int, Query(ge=0, le=2**31 - 1)] = 0,
 ) -> list[ParticipantSummary]:
     """Every participant, newest first."""
     return list_participants(session, limit=limit, offset=offset)

@@ -22,7 +22,7 @@ The participant's state is at <code>/api/participants/&lt;token&gt;</code>; see 
 """
 
 
-@router.get("/join", status_code=303, responses=responses(413, 422, 503))
+@router.get("/join", status_code=303, response_class=RedirectResponse, responses=responses(413, 422, 503))
 def join_link(
     study: CurrentStudy,
     session: WriteSession,
@@ -36,7 +36,12 @@ def join_link(
     return RedirectResponse(f"/p/{token}", status_code=303)
 
 
-@router.get("/p/{token}", response_class=HTMLResponse, responses=responses(422))
+HTML = {"text/html": {"schema": {"type": "string"}}}
+PAGE: dict[int | str, dict[str, object]] = {200: {"description": "The participant page", "content": HTML}}
+"""The page is HTML and its errors JSON (``response_class=HTMLResponse`` would document both as HTML)."""
+
+
+@router.get("/p/{token}", response_model=None, responses={**PAGE, **responses(422)})
 def participant_page(token: Token, request: Request) -> Response:
     """The participant's page (the browser UI reads its token from the address)."""
     index = request.app.state.static_dir / "index.html" if request.app.state.static_dir else None

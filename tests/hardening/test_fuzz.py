@@ -1,0 +1,71 @@
+"""Property-based fuzzing of every route in the OpenAPI schema (schemathesis) against a live server.
+
+The schema is the application's own (the one the server serves, which a test checks), so a
+route added later is fuzzed without touching this file. Every check schemathesis has runs on
+every answer: no 5xx, no status code the schema does not document, no body or header that
+violates the schema, malformed input rejected, well-formed input not refused without a
+documented reason. Half of the generated participant tokens are replaced by a real one (so the
+handlers behind the token check are reached), and half of the requests to a route that takes
+credentials carry the experimenter's token. The number of examples is bounded by the
+Hypothesis profile of ``tests/conftest.py``.
+"""
+
+import hashlib
+from typing import Any
+
+import httpx
+import pytest
+import schemathesis
+from schemathesis import Case
+
+from server.api.app import create_app
+from server.settings import DEFAULT_STUDY, Settings
+from tests.hardening.conftest import Target
+
+pytestmark = [pytest.mark.e2e, pytest.mark.fuzz]
+
+
+def _openapi() -> dict[str, Any]:
+    """The OpenAPI document the server serves (``create_app`` builds it without starting anything)."""
+    document: dict[str, Any] = create_app(Settings(study_file=DEFAULT_STUDY)).openapi()
+    return document
+
+
+CONFIG = schemathesis.Config.from_dict(
+    {
+        "checks": {
+            # Well-formed but not allowed here (an unavailable action, unknown survey items) is a
+            # documented 400; a body over the limit is a documented 413 before it is even parsed.
+            "positive_data_acceptance": {"expected-statuses": ["2xx", "3xx", 400, 401, 404, 409, 413]},
+            "negative_data_rejection": {"expected-statuses": [400, 401, 404, 405, 409, 413, 422]},
+        }
+    }
+)
+schema = schemathesis.openapi.from_dict(_openapi(), config=CONFIG)
+
+
+def test_the_fuzzed_schema_is_the_one_the_server_serves(target: Target):
+    served = httpx.get(f"{target.server.url}/openapi.json", timeout=30).json()
+    assert served == _openapi()
+    assert set(served["paths"]) >= {"/api/participants", "/api/participants/{token}/steps/{seq}"}
+
+
+def _coin(*parts: object) -> bool:
+    """A fair coin decided by the generated case itself (reproducible when Hypothesis replays it)."""
+    return hashlib.sha256(repr(parts).encode()).digest()[0] % 2 == 0
+
+
+def _takes_credentials(case: Case) -> bool:
+    definition = case.operation.definition.raw
+    headers = {p.get("name", "").lower() for p in definition.get("parameters", []) if p.get("in") == "header"}
+    return bool(definition.get("security")) or "authorization" in headers
+
+
+@schema.parametrize()
+def test_no_route_misbehaves(case: Case, target: Target):
+    if "token" in (case.path_parameters or {}) and _coin(case.path_parameters, case.body, case.query):
+        case.path_parameters["token"] = target.participant
+    if _takes_credentials(case) and _coin(case.query, case.headers):
+        others = {k: v for k, v in (case.headers or {}).items() if k.lower() != "authorization"}
+        case.headers = {**others, "Authorization": f"Bearer {target.experimenter}"}
+    case.call_and_validate(base_url=target.server.url)
