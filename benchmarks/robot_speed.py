@@ -42,10 +42,11 @@ AUTHORS_SECONDS_PER_GAME = 0.86
 
 @dataclasses.dataclass
 class TimedRobot:
-    """Delegates to a robot and records the wall time of each ``decide``."""
+    """Delegates to a robot and records the wall and CPU time of each ``decide``."""
 
     robot: Any
     latencies: list[float]
+    cpu: list[float]
 
     @property
     def name(self) -> str:
@@ -58,9 +59,10 @@ class TimedRobot:
         return self.robot.start_round(state)
 
     def decide(self, state: Any, s: int) -> Decision:
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), time.process_time()
         decision: Decision = self.robot.decide(state, s)
         self.latencies.append(time.perf_counter() - started)
+        self.cpu.append(time.process_time() - cpu_started)
         return decision
 
     def observe(self, state: Any, step: Any) -> Any:
@@ -80,26 +82,39 @@ def measure(robot_name: str, counts: tuple[int, ...], rounds: int, games: int) -
     rng = np.random.default_rng(2024)
     game_seconds: list[float] = []
     latencies: list[float] = []
+    cpu: list[float] = []
     for i in range(games + 1):
         config = sample_configuration(rng, preset, counts)
         game = declutter_game(config, preset=preset)
         theta = config.true_hypothesis
         human = make_human("optimistic", game, theta, beta=1.0, may_noop=preset.humans_may_noop)
         these: list[float] = []
+        these_cpu: list[float] = []
         started = time.perf_counter()
         shared = shared_parameters(game, settings)
         robot = make_robot(robot_name, game, seed=i, **robot_parameters(robot_name, settings, 0.9, shared))
-        interact(game, theta, TimedRobot(robot, these), human, rounds=rounds, rng=np.random.default_rng(i))
+        interact(
+            game,
+            theta,
+            TimedRobot(robot, these, these_cpu),
+            human,
+            rounds=rounds,
+            rng=np.random.default_rng(i),
+        )
         elapsed = time.perf_counter() - started
         if i:
             game_seconds.append(elapsed)
             latencies.extend(these)
+            cpu.extend(these_cpu)
     ms = 1000 * np.array(latencies)
+    cpu_ms = 1000 * np.array(cpu)
     return {
         "game_ms": 1000 * float(np.mean(game_seconds)),
         "median_ms": float(np.median(ms)),
         "p99_ms": float(np.percentile(ms, 99)),
         "max_ms": float(ms.max()),
+        "cpu_median_ms": float(np.median(cpu_ms)),
+        "cpu_p99_ms": float(np.percentile(cpu_ms, 99)),
         "decisions": float(ms.size),
     }
 
@@ -116,11 +131,12 @@ def main() -> None:
         "Each robot plays the β = 1 optimistic human, `paper` preset (robot β 1, λ 0.9, IG weight 10);",
         f"{games} games per robot and configuration after one warm-up game. A game's time includes",
         "building the robot, not the game. For scale, the authors' code took about 0.86 s of one core",
-        "per 6-round BaL or BaISL game.",
+        "per 6-round BaL or BaISL game. The decide columns are wall time (they include waiting for a",
+        "core when other work runs); the CPU columns are this process's CPU time per decision.",
         "",
         "| configuration | robot | rounds | ms per game | x faster than 0.86 s | decide median (ms) "
-        "| decide p99 (ms) | decide max (ms) | decisions |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| decide p99 (ms) | decide max (ms) | CPU median (ms) | CPU p99 (ms) | decisions |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for label, counts, rounds in cases:
         for robot_name in ROBOTS:
@@ -128,7 +144,8 @@ def main() -> None:
             speedup = f"{AUTHORS_SECONDS_PER_GAME * 1000 / m['game_ms']:.0f}x" if rounds == 6 else "-"
             lines.append(
                 f"| {label} {counts} | {robot_name} | {rounds} | {m['game_ms']:.1f} | {speedup} "
-                f"| {m['median_ms']:.2f} | {m['p99_ms']:.2f} | {m['max_ms']:.2f} | {m['decisions']:.0f} |"
+                f"| {m['median_ms']:.2f} | {m['p99_ms']:.2f} | {m['max_ms']:.2f} "
+                f"| {m['cpu_median_ms']:.2f} | {m['cpu_p99_ms']:.2f} | {m['decisions']:.0f} |"
             )
             print(lines[-1], flush=True)
     OUT.parent.mkdir(parents=True, exist_ok=True)
