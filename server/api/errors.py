@@ -1,7 +1,8 @@
 """Errors mapped to HTTP once.
 
 Domain errors, validation errors (short, never echoing the
-input, unlike FastAPI's default 422) and database conflicts.
+input, unlike FastAPI's default 422), database conflicts, and a busy database (locked, or no
+pooled connection free in time) as a 503 to retry.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from sqlalchemy.exc import IntegrityError, OperationalError
+from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from starlette.exceptions import HTTPException
 
 from server.schemas import Message
@@ -64,6 +66,7 @@ def install(app: FastAPI) -> None:
     app.add_exception_handler(HTTPException, http)
     app.add_exception_handler(IntegrityError, integrity)
     app.add_exception_handler(OperationalError, busy)
+    app.add_exception_handler(PoolTimeoutError, busy)
 
 
 def responses(*statuses: int) -> dict[int | str, dict[str, object]]:

@@ -37,9 +37,9 @@ required = false
 """The small test study with one round per partner and a free-text item."""
 
 
-@dataclass(frozen=True)
+@dataclass
 class Target:
-    """A running server, a participant who has reached the first step, and the experimenter token."""
+    """A running server, a participant at the first step, and the current experimenter token."""
 
     server: LiveServer
     participant: str

@@ -439,13 +439,20 @@ def test_every_experimenter_route_refuses_missing_and_wrong_credentials(client, 
         assert right.status_code != 401, (method, path)
 
 
+def test_an_out_of_range_paging_offset_is_a_422_not_a_500(client, target):
+    headers = {"Authorization": f"Bearer {target.experimenter}"}
+    for offset in (2**31, 10**30):
+        answer = client.get("/api/experimenter/participants", params={"offset": offset}, headers=headers)
+        assert answer.status_code == 422 and len(answer.content) < SHORT
+
+
 def test_a_rotated_experimenter_token_replaces_the_old_one(client, target):
     old = experimenter_token(target.server.database_url)
     new = experimenter_token(target.server.database_url)
     listing = "/api/experimenter/participants"
     assert client.get(listing, headers={"Authorization": f"Bearer {old}"}).status_code == 401
     assert client.get(listing, headers={"Authorization": f"Bearer {new}"}).status_code == 200
-    object.__setattr__(target, "experimenter", new)
+    target.experimenter = new
 
 
 # Path traversal on static files
