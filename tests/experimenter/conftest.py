@@ -199,12 +199,6 @@ def study(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Study]:
         yield Study(server, token, bots, formula, person, steps, folder, [])
 
 
-@pytest.fixture(scope="session")
-def base_url(study: Study) -> str:
-    """Relative ``page.goto`` addresses go to the study's server."""
-    return study.url
-
-
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Skip the dashboard's browser test (with the reason) when Debian's Chromium is missing."""
     if CHROMIUM.exists():

@@ -15,14 +15,14 @@ from tests.experimenter.conftest import Study
 pytestmark = pytest.mark.e2e
 
 
-def _sign_in(page: Page, token: str) -> None:
-    page.goto("/experimenter")
+def _sign_in(page: Page, url: str, token: str) -> None:
+    page.goto(f"{url}/experimenter")
     page.get_by_label(re.compile("Experimenter token")).fill(token)
     page.get_by_role("button", name="Sign in").click()
 
 
-def test_a_wrong_token_is_refused(page: Page):
-    _sign_in(page, "not-the-token")
+def test_a_wrong_token_is_refused(page: Page, study: Study):
+    _sign_in(page, study.url, "not-the-token")
     expect(page.get_by_role("alert")).to_contain_text("not the experimenter's")
     expect(page.locator("#participants")).to_have_count(0)
 
@@ -34,7 +34,7 @@ def test_the_dashboard_shows_the_bots_a_belief_plot_and_the_replay(
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda e: errors.append(str(e)))
     page.emulate_media(reduced_motion="reduce")
-    _sign_in(page, study.token)
+    _sign_in(page, study.url, study.token)
     rows = page.locator("#participants tbody tr")
     expect(rows).to_have_count(len(study.bots) + 2)
     page.get_by_role("button", name=re.compile(r"^Bots \(")).click()
