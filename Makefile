@@ -1,6 +1,12 @@
 # Every target creates .venv and installs what it needs when missing, so each
 # one works as the very first command on a fresh machine.
 PYTHON ?= python3
+
+# One BLAS thread per process, as the icpl command sets for itself (server/cli.py): the tests start
+# servers and worker processes of their own, and BLAS threads would only contend with them.
+export OPENBLAS_NUM_THREADS ?= 1
+export OMP_NUM_THREADS ?= 1
+export MKL_NUM_THREADS ?= 1
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed

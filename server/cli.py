@@ -9,8 +9,17 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from types import ModuleType
+
+SINGLE_THREADED_BLAS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+"""Set to 1 unless already set, before numpy loads: our matrices have a few hundred entries, and a
+BLAS thread per core only contends with the simulation's worker processes and the server's
+workers (a 6-round MaxEnt game: 1.1 s with threads on a busy 2-core machine, 0.15 s without)."""
+
+for _variable in SINGLE_THREADED_BLAS:
+    os.environ.setdefault(_variable, "1")
 
 COMMANDS: tuple[str, ...] = (
     "server.commands.simulate",
