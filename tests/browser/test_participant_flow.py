@@ -14,7 +14,7 @@ from playwright.sync_api import BrowserContext, Page, expect
 from pytest_playwright.pytest_playwright import CreateContextCallback
 from sqlalchemy import select
 
-from server.db.models import Participant, QuestionnaireAnswer, SurveyAnswer
+from server.db.models import Participant, ParticipantEvent, QuestionnaireAnswer, SurveyAnswer
 from server.services.context import token_hash
 from tests.browser import player
 from tests.browser.conftest import ConsoleWatch
@@ -138,6 +138,11 @@ def test_a_participant_goes_from_the_link_to_the_completion_code(
             select(Participant).where(Participant.token_hash == token_hash(token))
         ).scalar_one()
         assert participant.stage == "complete"
+        # static/events.js reported the page's loads, including the reload in the middle of a round.
+        kinds = session.execute(
+            select(ParticipantEvent.kind).where(ParticipantEvent.participant_id == participant.id)
+        ).scalars()
+        assert {"load", "reload"} <= set(kinds)
         surveys = session.execute(
             select(SurveyAnswer)
             .where(SurveyAnswer.participant_id == participant.id)
