@@ -1,0 +1,234 @@
+"""Load run: many concurrent bot participants against a real server on loopback, for a bounded time.
+
+Starts the study server (real uvicorn, ``--workers`` processes, on 127.0.0.1 only) over a fresh
+database, SQLite by default or, with ``--postgres``, a new database on the PostgreSQL server named
+by ``ICPL_TEST_POSTGRES_URL`` (``.ci/run`` starts one; see docs/scaling.md). Then:
+
+- ``--participants`` bots (``server.bots``, the same client the tests use, a robot decision in
+  every step) play whole sessions, ``--concurrency`` at once; every answered request is timed
+  through the bots' observer hook;
+- in the same run a probe thread times the trivial endpoint ``GET /api/health`` every
+  ``--probe-interval`` seconds. The load generator shares the machine's cores with the server, so
+  only figures of one run are compared: the ratio of the step p99 to the probe's p99;
+- the run stops by itself after ``--seconds`` at most (bounded in count and in time);
+- afterwards every stored step is checked against the bots' own count (zero lost steps) and, with
+  ``--verify``, step for step against an uninterrupted replay (``tests/server/checks.py``).
+
+Writes ``benchmarks/results/load-<backend>-<study>.md`` (the command, the machine, the figures).
+
+Run: ``.venv/bin/python benchmarks/load.py [--postgres] [--participants 200] [--concurrency 200]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import shlex
+import shutil
+import sys
+import threading
+import time
+from collections import Counter
+from concurrent.futures import ThreadPoolExecutor, wait
+from pathlib import Path
+
+import httpx
+import numpy as np
+from sqlalchemy import func, select
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from server.bots.client import BotError  # noqa: E402
+from server.bots.player import BotConfig, BotResult  # noqa: E402
+from server.bots.runner import play_one  # noqa: E402
+from server.db.models import Participant, StepRecord  # noqa: E402
+from tests.server.checks import check_bot_run  # noqa: E402
+from tests.server.helpers import LiveServer, fresh_database, postgres_url, reading  # noqa: E402
+
+STUDY = ROOT / "benchmarks" / "load_study.toml"
+RESULTS = ROOT / "benchmarks" / "results"
+OTREE_PAGES_PER_SECOND = 200 * 16 / 113
+"""oTree's own bots, in-process over an in-memory database: 200 participants x 16 pages in 113 s."""
+
+
+class Recorder:
+    """Latencies by kind of request, and every status code (list appends are atomic in CPython)."""
+
+    def __init__(self) -> None:
+        self.steps: list[float] = []
+        self.others: list[float] = []
+        self.statuses: Counter[int] = Counter()
+
+    def observe(self, method: str, path: str, status: int, seconds: float) -> None:
+        """The bots' observer: one answered request."""
+        self.statuses[status] += 1
+        (self.steps if "/steps/" in path else self.others).append(seconds)
+
+
+def _probe(url: str, interval: float, stop: threading.Event, deadline: float, out: list[float]) -> None:
+    with httpx.Client(base_url=url, timeout=30) as client:
+        for _ in range(int((deadline - time.monotonic()) / interval) + 1):
+            if stop.is_set() or time.monotonic() > deadline:
+                return
+            started = time.perf_counter()
+            if client.get("/api/health").status_code == 200:
+                out.append(time.perf_counter() - started)
+            stop.wait(interval)
+
+
+def _percentiles(values: list[float]) -> tuple[float, float, float]:
+    if not values:
+        return (float("nan"),) * 3
+    p50, p95, p99 = np.percentile(np.array(values) * 1000, [50, 95, 99])
+    return float(p50), float(p95), float(p99)
+
+
+def _stored(url: str) -> tuple[int, int]:
+    with reading(url) as session:
+        steps = session.execute(
+            select(func.count()).select_from(StepRecord).where(StepRecord.human_action.is_not(None))
+        ).scalar_one()
+        complete = session.execute(
+            select(func.count()).select_from(Participant).where(Participant.stage == "complete")
+        ).scalar_one()
+    return int(steps), int(complete)
+
+
+def run(args: argparse.Namespace, folder: Path) -> str:
+    load_before = " / ".join(f"{value:.1f}" for value in os.getloadavg())
+    backend = "postgresql" if args.postgres else "sqlite"
+    with fresh_database(folder, backend) as url:
+        server = LiveServer(url, args.study, workers=args.workers).start()
+        config = BotConfig(seed=args.seed, run="load", patience=min(60.0, args.seconds))
+        recorder = Recorder()
+        probes: list[float] = []
+        stop = threading.Event()
+        results: list[BotResult] = []
+        failures: list[str] = []
+        started = time.monotonic()
+        deadline = started + args.seconds
+        probe = threading.Thread(
+            target=_probe, args=(server.url, args.probe_interval, stop, deadline, probes)
+        )
+        try:
+            probe.start()
+            with ThreadPoolExecutor(max_workers=args.concurrency) as pool:
+                futures = [
+                    pool.submit(play_one, server.url, config, i, recorder.observe)
+                    for i in range(args.participants)
+                ]
+                _, pending = wait(futures, timeout=max(0.0, deadline - time.monotonic()))
+                wall = time.monotonic() - started
+                stop.set()
+                if pending:
+                    server.stop()
+                for future in futures:
+                    try:
+                        results.append(future.result())
+                    except BotError as error:
+                        failures.append(str(error))
+        finally:
+            stop.set()
+            probe.join(timeout=30)
+            server.stop()
+        steps, complete = _stored(url)
+        verified = "not run (use --verify)"
+        if args.verify and not failures:
+            checked = check_bot_run(url, config)
+            verified = f"{len(checked)} participants replayed step for step, all equal"
+    bot_steps = sum(r.steps for r in results)
+    requests = sum(recorder.statuses.values())
+    errors = sum(n for status, n in recorder.statuses.items() if status >= 400) + len(failures)
+    step_p = _percentiles(recorder.steps)
+    other_p = _percentiles(recorder.others)
+    probe_p = _percentiles(probes)
+    rps = requests / wall
+    command = " ".join(
+        shlex.quote(part) for part in [".venv/bin/python", "benchmarks/load.py", *sys.argv[1:]]
+    )
+    lines = [
+        f"# Load run: {backend}, {args.study.name}",
+        "",
+        f"Command: `{command}`",
+        "",
+        f"Machine: {os.cpu_count()} cores, {platform.platform()}, Python {platform.python_version()}; "
+        f"load average before the run {load_before}; the bots and the server share the cores.",
+        f"Server: {args.workers} uvicorn workers on 127.0.0.1, {backend}; "
+        f"{args.participants} bot participants, {args.concurrency} at once "
+        f"(human model {config.human}, β = {config.beta}), probe every "
+        f"{args.probe_interval * 1000:.0f} ms; bounded at {args.seconds:.0f} s.",
+        "",
+        "| Figure | Value |",
+        "|---|---|",
+        f"| wall time | {wall:.1f} s |",
+        f"| sessions complete | {len(results)} of {args.participants} (stored complete: {complete}) |",
+        f"| requests answered | {requests} ({rps:.0f} requests/s) |",
+        f"| steps (robot decision + stored step) | {len(recorder.steps)} "
+        f"({len(recorder.steps) / wall:.0f} steps/s) |",
+        f"| participants per minute | {len(results) / wall * 60:.0f} |",
+        f"| versus oTree's bots ({OTREE_PAGES_PER_SECOND:.0f} pages/s in-process) | "
+        f"{rps / OTREE_PAGES_PER_SECOND:.1f}x |",
+        f"| error answers (>= 400) and failed bots | {errors} "
+        f"(statuses: {dict(sorted(recorder.statuses.items()))}; bot failures: {len(failures)}) |",
+        f"| retries | {sum(r.retries for r in results)} |",
+        f"| stored steps vs steps the bots made | {steps} vs {bot_steps} (lost: {bot_steps - steps}) |",
+        f"| replay check | {verified} |",
+        "",
+        "| Latency (ms) | p50 | p95 | p99 | n |",
+        "|---|---|---|---|---|",
+        f"| step POST | {step_p[0]:.1f} | {step_p[1]:.1f} | {step_p[2]:.1f} | {len(recorder.steps)} |",
+        f"| other requests (join, view, consent, survey, ...) | {other_p[0]:.1f} | {other_p[1]:.1f} | "
+        f"{other_p[2]:.1f} | {len(recorder.others)} |",
+        f"| trivial endpoint GET /api/health (same run) | {probe_p[0]:.1f} | {probe_p[1]:.1f} | "
+        f"{probe_p[2]:.1f} | {len(probes)} |",
+        "",
+        f"Step p99 / trivial p99 = **{step_p[2] / probe_p[2]:.2f}** (target: at most 5).",
+        "",
+    ]
+    if failures:
+        lines += ["First failures:", "", *[f"- {failure}" for failure in failures[:5]], ""]
+    return "\n".join(lines)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument(
+        "--postgres", action="store_true", help="PostgreSQL (ICPL_TEST_POSTGRES_URL) not SQLite"
+    )
+    parser.add_argument("--study", type=Path, default=STUDY, help="study file (default: BaISL and BaL)")
+    parser.add_argument("--participants", type=int, default=200)
+    parser.add_argument("--concurrency", type=int, default=200)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--seconds", type=float, default=600.0, help="the run stops after this at most")
+    parser.add_argument("--probe-interval", type=float, default=0.05)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--verify", action="store_true", help="replay every session step for step afterwards")
+    parser.add_argument(
+        "--out", type=Path, help="result file (default benchmarks/results/load-<backend>-<study>.md)"
+    )
+    args = parser.parse_args()
+    if args.postgres and postgres_url() is None:
+        print("load.py: --postgres needs ICPL_TEST_POSTGRES_URL (a server on 127.0.0.1)", file=sys.stderr)
+        return 2
+    if not 1 <= args.participants <= 2000 or not 1 <= args.concurrency <= 500 or not 0 < args.seconds <= 3600:
+        print(
+            "load.py: --participants 1..2000, --concurrency 1..500, --seconds in (0, 3600]", file=sys.stderr
+        )
+        return 2
+    folder = Path(os.environ.get("TMPDIR", "/tmp")) / f"icpl-load-{os.getpid()}"
+    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        report = run(args, folder)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    out = args.out or RESULTS / f"load-{'postgresql' if args.postgres else 'sqlite'}-{args.study.stem}.md"
+    out.write_text(report)
+    print(report)
+    print(f"written to {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
