@@ -11,7 +11,7 @@ import uvicorn
 from server.db.engine import Database, create_db_engine
 from server.db.migrate import upgrade
 from server.definition.loader import load_study
-from server.services.experimenter import issue_token
+from server.services.experimenter import issue_token, set_token
 from server.settings import Settings
 
 NAME = "serve"
@@ -28,13 +28,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def prepare(settings: Settings) -> str | None:
-    """Migrate the database and return a new experimenter token if none existed yet."""
+    """Migrate the database; return a new experimenter token if none existed and none is configured.
+
+    A token set in ``ICPL_EXPERIMENTER_TOKEN`` replaces any stored one and is never printed.
+    """
     upgrade(settings.database_url)
     database = Database(
         create_db_engine(settings.database_url, busy_timeout_ms=settings.sqlite_busy_timeout_ms)
     )
     try:
         with database.write() as session:
+            if settings.experimenter_token is not None:
+                set_token(session, settings.experimenter_token.get_secret_value())
+                return None
             return issue_token(session, rotate=False)
     finally:
         database.dispose()
@@ -64,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"  with recruitment identifiers: {base}/join?PROLIFIC_PID=...&STUDY_ID=...&SESSION_ID=...")
     if token is not None:
         print(f"Experimenter login (shown once; store it): {token}")
+    elif settings.experimenter_token is not None:
+        print("Experimenter login: the token in ICPL_EXPERIMENTER_TOKEN")
     else:
         print(
             "Experimenter login: the token printed at first start (`icpl db token --rotate` issues a new one)"

@@ -13,6 +13,7 @@ from server.definition.schema import QuestionItem
 from server.schemas import QuestionnaireAnswerIn, SurveyAnswerIn
 from server.services.context import ParticipantContext
 from server.services.errors import ConflictError, InvalidInputError
+from server.services.events import set_stage
 from server.services.flow import start_block
 
 
@@ -115,6 +116,6 @@ def submit_questionnaire(
                 created_at=utc_now(),
             )
         )
-    participant.stage = "complete"
+    set_stage(session, participant, "complete")
     participant.completed_at = utc_now()
     session.flush()

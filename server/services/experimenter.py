@@ -30,6 +30,13 @@ def issue_token(session: Session, *, rotate: bool) -> str | None:
     return token
 
 
+def set_token(session: Session, token: str) -> None:
+    """Make ``token`` (from settings) the experimenter's only credential."""
+    session.execute(delete(ExperimenterCredential))
+    session.add(ExperimenterCredential(token_hash=token_hash(token), created_at=utc_now()))
+    session.flush()
+
+
 def check_token(session: Session, token: str | None) -> None:
     """``UnauthorizedError`` unless ``token`` is the experimenter's."""
     if not token:

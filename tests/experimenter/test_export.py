@@ -159,7 +159,7 @@ def test_events_hold_stage_changes_and_the_browsers_reports(study: Study, bundle
     bot = [e for e in events if e["participant"] == study.bots[0].public_id]
     stages = [e["stage"] for e in bot if e["kind"] == "stage"]
     assert stages[:3] == ["consent", "instructions", "training"] and "survey" in stages
-    assert stages[-1] == "questionnaire"
+    assert stages[-2:] == ["questionnaire", "complete"]
     _, participants = _read(bundle, "participants")
     person = next(p["participant"] for p in participants if p["prolific_pid"] == "PERSON1")
     kinds = [e["kind"] for e in events if e["participant"] == person and e["kind"] != "stage"]
