@@ -1,6 +1,7 @@
 """A database too busy to give a connection in time is a 503 to retry, never a 500."""
 
 import asyncio
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import httpx
@@ -31,7 +32,8 @@ def test_a_pool_timeout_is_a_503_the_bots_retry(tmp_path: Path):
         return free, busy
 
     try:
-        free, busy = asyncio.run(two_requests())
+        with ThreadPoolExecutor(max_workers=1) as thread:  # its own event loop, whatever runs in this one
+            free, busy = thread.submit(asyncio.run, two_requests()).result(timeout=60)
     finally:
         engine.dispose()
     assert free.json() == {"one": 1}
