@@ -299,6 +299,7 @@ class MaxEntLearner:
     seed: int = 0
     name: str = "MaxEnt"
     _fits: dict[tuple[tuple[Step, ...], ...], FloatArray] = field(default_factory=dict, repr=False)
+    _plans: dict[bytes, tuple[FloatArray, FloatArray]] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         check_parameters(self.iterations, self.l2)
@@ -352,14 +353,27 @@ class MaxEntLearner:
             raise ValueError("start_round must be called before decide")
         if not 0 <= clock.step_index < game.horizon:
             raise ValueError(f"step {clock.step_index} is past the round's horizon of {game.horizon} steps")
-        reward = self.reward(state.weights)
-        Q = backward_induction(game, reward, gamma=game.gamma)[clock.step_index, s]
+        Q_all, soft_policy = self._plan(state.weights)
+        Q = Q_all[clock.step_index, s]
         summed = np.where(game.available_human[s], Q, 0.0).sum(axis=1)
         scores = np.where(game.available_robot[s], summed, -np.inf)
         best = tied_best(scores)
         action = int(best[0] if best.size == 1 else tie_break_rng(self.seed, clock).choice(best))
-        soft = soft_backward(game, reward).policy[clock.step_index, s]
+        soft = soft_policy[clock.step_index, s]
         return Decision(action=action, scores=scores, predicted_human=soft.sum(axis=0))
+
+    def _plan(self, weights: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The planner's ``Q[t, s, a_r, a_h]`` and the soft policy for ``weights``, memoised per weights."""
+        key = weights.tobytes()
+        plan = self._plans.get(key)
+        if plan is None:
+            reward = self.reward(weights)
+            plan = (
+                backward_induction(self.game, reward, gamma=self.game.gamma),
+                soft_backward(self.game, reward).policy,
+            )
+            self._plans[key] = plan
+        return plan
 
     def _fit(self, rounds: Sequence[Demonstration]) -> FloatArray:
         """Fit ``w`` to ``rounds``, memoised: a server that replays the same steps refits nothing."""
