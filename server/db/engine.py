@@ -10,8 +10,9 @@ participant row with ``SELECT ... FOR UPDATE``.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -66,11 +67,16 @@ class Database:
         reader = engine.execution_options(**{_BEGIN_OPTION: "DEFERRED"}) if self.is_sqlite else engine
         self._writer = sessionmaker(engine, expire_on_commit=False)
         self._reader = sessionmaker(reader, expire_on_commit=False)
+        # SQLite admits one writer at a time and makes the others poll with growing sleeps, which
+        # starves some of them (seconds of tail latency under load): this process's writers queue
+        # on a semaphore instead, so only the processes poll. (A semaphore, not a lock: FastAPI may
+        # enter and leave a request's session in different threads of its pool.)
+        self._write_lock = threading.BoundedSemaphore(1) if self.is_sqlite else None
 
     @contextmanager
     def write(self) -> Iterator[Session]:
         """A session in a write transaction, committed when the block ends without an error."""
-        with self._writer() as session, session.begin():
+        with self._write_lock or nullcontext(), self._writer() as session, session.begin():
             yield session
 
     @contextmanager
