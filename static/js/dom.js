@@ -1,9 +1,11 @@
 // Building DOM nodes without HTML strings: every text goes through textContent, so nothing
 // that comes from the server or the study file can become markup or script.
 
+const SVG_NS = "http://www.w3.org/2000/svg";
+
 /**
  * Create an element.
- * @param {string} tag - element name, optionally with classes: "button.primary.large".
+ * @param {string} tag - element name, optionally with classes and an id: "button.primary#go".
  * @param {Object} [attrs] - attributes; "text" sets textContent, "on" maps events to handlers,
  *   "dataset" sets data-* values, "style" maps CSS properties; other keys become attributes
  *   (true sets an empty attribute, false or null omits it).
@@ -11,9 +13,23 @@
  * @returns {HTMLElement}
  */
 export function h(tag, attrs = {}, ...children) {
-  const [name, ...classes] = tag.split(".");
+  const [, name, rest] = tag.match(/^([a-z0-9]+)(.*)$/i);
   const node = document.createElement(name);
-  if (classes.length) node.classList.add(...classes);
+  for (const part of rest.match(/[.#][^.#]+/g) ?? []) {
+    if (part[0] === "#") node.id = part.slice(1);
+    else node.classList.add(part.slice(1));
+  }
+  applyAttributes(node, attrs);
+  append(node, children);
+  return node;
+}
+
+/**
+ * Create an SVG element, with the attributes and children of `h` ("class" is an attribute here).
+ * @returns {SVGElement}
+ */
+export function svg(tag, attrs = {}, ...children) {
+  const node = document.createElementNS(SVG_NS, tag);
   applyAttributes(node, attrs);
   append(node, children);
   return node;
