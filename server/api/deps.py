@@ -1,12 +1,17 @@
-"""Request dependencies: one session owning the transaction, the study, the participant.
+"""Request dependencies (the database and the study) and the units of work handlers run in.
 
-The sessions use ``scope="function"``: the transaction is committed *before* the response is
-sent, so a client never sees success for data that is not stored.
+A handler does all its database work in one ``with`` block, inside the one worker thread that
+FastAPI runs it in, and the block commits before the handler returns: a client never sees
+success for data that is not stored. A dependency that opened the session instead would be
+entered, used and left in separate hops through FastAPI's pool of 40 threads, holding the
+transaction (on SQLite the write lock, on PostgreSQL a pooled connection) in between; under
+load the threads blocked on that lock leave its holder no thread to finish in.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Annotated
 
 from fastapi import Depends, Path, Request
@@ -19,47 +24,33 @@ from server.services.context import ParticipantContext, load_participant
 Token = Annotated[str, Path(min_length=16, max_length=64, pattern=r"^[A-Za-z0-9_-]+$")]
 
 
-def _database(request: Request) -> Database:
-    database = request.app.state.db
-    assert isinstance(database, Database)
-    return database
+async def database(request: Request) -> Database:
+    """The app's database (no I/O, so it runs on the event loop, not in a thread)."""
+    db = request.app.state.db
+    assert isinstance(db, Database)
+    return db
 
 
-def write_session(request: Request) -> Iterator[Session]:
-    """A session in a write transaction (``BEGIN IMMEDIATE`` on SQLite), committed on success."""
-    with _database(request).write() as session:
-        yield session
-
-
-def read_session(request: Request) -> Iterator[Session]:
-    """A session in a read-only transaction."""
-    with _database(request).read() as session:
-        yield session
-
-
-WriteSession = Annotated[Session, Depends(write_session, scope="function")]
-ReadSession = Annotated[Session, Depends(read_session, scope="function")]
-
-
-def current_study(request: Request) -> LoadedStudy:
+async def current_study(request: Request) -> LoadedStudy:
     """The study new participants join."""
     study = request.app.state.study
     assert isinstance(study, LoadedStudy)
     return study
 
 
+Db = Annotated[Database, Depends(database)]
 CurrentStudy = Annotated[LoadedStudy, Depends(current_study)]
 
 
-def participant_to_write(token: Token, session: WriteSession) -> ParticipantContext:
-    """The participant for a write request, row-locked; 404 for an unknown token."""
-    return load_participant(session, token, for_update=True)
+@contextmanager
+def writing(db: Database, token: str) -> Iterator[tuple[Session, ParticipantContext]]:
+    """A write transaction with the participant of ``token`` row-locked; 404 for an unknown token."""
+    with db.write() as session:
+        yield session, load_participant(session, token, for_update=True)
 
 
-def participant_to_read(token: Token, session: ReadSession) -> ParticipantContext:
-    """The participant for a read request; 404 for an unknown token."""
-    return load_participant(session, token, for_update=False)
-
-
-WriteParticipant = Annotated[ParticipantContext, Depends(participant_to_write)]
-ReadParticipant = Annotated[ParticipantContext, Depends(participant_to_read)]
+@contextmanager
+def reading(db: Database, token: str) -> Iterator[tuple[Session, ParticipantContext]]:
+    """A read-only transaction with the participant of ``token``; 404 for an unknown token."""
+    with db.read() as session:
+        yield session, load_participant(session, token, for_update=False)

@@ -69,9 +69,8 @@ class Database:
         self._reader = sessionmaker(reader, expire_on_commit=False)
         # SQLite admits one writer at a time and makes the others poll with growing sleeps, which
         # starves some of them (seconds of tail latency under load): this process's writers queue
-        # on a semaphore instead, so only the processes poll. (A semaphore, not a lock: FastAPI may
-        # enter and leave a request's session in different threads of its pool.)
-        self._write_lock = threading.BoundedSemaphore(1) if self.is_sqlite else None
+        # on a lock instead, so only the processes poll.
+        self._write_lock = threading.Lock() if self.is_sqlite else None
 
     @contextmanager
     def write(self) -> Iterator[Session]:

@@ -14,7 +14,7 @@ from fastapi import APIRouter, Depends, Header, Path, Query, Request
 from fastapi.responses import FileResponse, HTMLResponse, Response
 from sqlalchemy.orm import Session
 
-from server.api.deps import CurrentStudy, ReadSession, WriteSession
+from server.api.deps import CurrentStudy, Db
 from server.api.errors import responses
 from server.export.bundle import ExportOptions, build_bundle
 from server.export.views import ExclusionIn, Overview, ParticipantRow, SessionDetail
@@ -36,14 +36,10 @@ def _check(session: Session, authorization: str | None) -> None:
     check_token(session, token.strip() if scheme.lower() == "bearer" else None)
 
 
-def experimenter(session: ReadSession, authorization: Authorization = None) -> None:
+def experimenter(db: Db, authorization: Authorization = None) -> None:
     """401 unless the request carries ``Authorization: Bearer <experimenter token>``."""
-    _check(session, authorization)
-
-
-def experimenter_writing(session: WriteSession, authorization: Authorization = None) -> None:
-    """The same check, inside the request's write transaction."""
-    _check(session, authorization)
+    with db.read() as session:
+        _check(session, authorization)
 
 
 Reader = [Depends(experimenter)]
@@ -53,18 +49,20 @@ Reader = [Depends(experimenter)]
     "/participants", response_model=list[ParticipantSummary], dependencies=Reader, responses=READ_ERRORS
 )
 def participants(
-    session: ReadSession,
+    db: Db,
     limit: Annotated[int, Query(ge=1, le=1000)] = 200,
     offset: Annotated[int, Query(ge=0, le=2**31 - 1)] = 0,
 ) -> list[ParticipantSummary]:
     """Every participant, newest first."""
-    return list_participants(session, limit=limit, offset=offset)
+    with db.read() as session:
+        return list_participants(session, limit=limit, offset=offset)
 
 
 @router.get("/overview", response_model=Overview, dependencies=Reader, responses=READ_ERRORS)
-def overview(session: ReadSession, study: CurrentStudy, idle_minutes: IdleMinutes = None) -> Overview:
+def overview(db: Db, study: CurrentStudy, idle_minutes: IdleMinutes = None) -> Overview:
     """Participants by status with their progress, and the Latin square's fill (the dashboard polls it)."""
-    return dashboard.overview(session, study, idle_minutes)
+    with db.read() as session:
+        return dashboard.overview(session, study, idle_minutes)
 
 
 @router.get(
@@ -74,24 +72,24 @@ def overview(session: ReadSession, study: CurrentStudy, idle_minutes: IdleMinute
     responses=responses(401, 404, 422, 503),
 )
 def session_detail(
-    public_id: PublicId, session: ReadSession, study: CurrentStudy, idle_minutes: IdleMinutes = None
+    public_id: PublicId, db: Db, study: CurrentStudy, idle_minutes: IdleMinutes = None
 ) -> SessionDetail:
     """One session: % of optimal per partner and round, every step with the robot's belief."""
-    return dashboard.session_detail(session, study, public_id, idle_minutes)
+    with db.read() as session:
+        return dashboard.session_detail(session, study, public_id, idle_minutes)
 
 
 @router.post(
     "/participants/{public_id}/exclusion",
     response_model=ParticipantRow,
-    dependencies=[Depends(experimenter_writing)],
+    dependencies=Reader,
     responses=responses(401, 404, 413, 422, 503),
 )
-def exclusion(
-    public_id: PublicId, request: ExclusionIn, session: WriteSession, study: CurrentStudy
-) -> ParticipantRow:
+def exclusion(public_id: PublicId, request: ExclusionIn, db: Db, study: CurrentStudy) -> ParticipantRow:
     """Mark a participant excluded (kept in the data with the flag) or include them again."""
-    set_exclusion(session, public_id, excluded=request.excluded, reason=request.reason)
-    return dashboard.session_detail(session, study, public_id, None).participant
+    with db.write() as session:
+        set_exclusion(session, public_id, excluded=request.excluded, reason=request.reason)
+        return dashboard.session_detail(session, study, public_id, None).participant
 
 
 def _options(include_bots: bool, include_excluded: bool, idle_minutes: float | None) -> ExportOptions:
@@ -107,14 +105,15 @@ def _options(include_bots: bool, include_excluded: bool, idle_minutes: float | N
     response_class=Response,
 )
 def export_zip(
-    session: ReadSession,
+    db: Db,
     study: CurrentStudy,
     include_bots: bool = False,
     include_excluded: bool = False,
     idle_minutes: IdleMinutes = None,
 ) -> Response:
     """The whole export bundle as one ZIP file (what ``icpl export`` writes)."""
-    bundle = build_bundle(session, study, _options(include_bots, include_excluded, idle_minutes))
+    with db.read() as session:
+        bundle = build_bundle(session, study, _options(include_bots, include_excluded, idle_minutes))
     headers = {"Content-Disposition": 'attachment; filename="icpl-export.zip"', "Cache-Control": "no-store"}
     return Response(bundle.zip(), media_type="application/zip", headers=headers)
 
@@ -129,14 +128,15 @@ def export_zip(
     response_class=Response,
 )
 def export_json(
-    session: ReadSession,
+    db: Db,
     study: CurrentStudy,
     include_bots: bool = False,
     include_excluded: bool = False,
     idle_minutes: IdleMinutes = None,
 ) -> Response:
     """The JSON form of the export: the manifest, the codebook and every table."""
-    bundle = build_bundle(session, study, _options(include_bots, include_excluded, idle_minutes))
+    with db.read() as session:
+        bundle = build_bundle(session, study, _options(include_bots, include_excluded, idle_minutes))
     return Response(
         bundle.files["export.json"], media_type="application/json", headers={"Cache-Control": "no-store"}
     )

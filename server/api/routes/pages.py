@@ -7,7 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 
-from server.api.deps import CurrentStudy, ReadSession, Token, WriteSession
+from server.api.deps import CurrentStudy, Db, Token
 from server.api.errors import responses
 from server.schemas import Health, JoinIn
 from server.services import flow
@@ -25,14 +25,15 @@ The participant's state is at <code>/api/participants/&lt;token&gt;</code>; see 
 @router.get("/join", status_code=303, response_class=RedirectResponse, responses=responses(413, 422, 503))
 def join_link(
     study: CurrentStudy,
-    session: WriteSession,
+    db: Db,
     PROLIFIC_PID: Recruitment = None,
     STUDY_ID: Recruitment = None,
     SESSION_ID: Recruitment = None,
 ) -> RedirectResponse:
     """The participant link: joins the study and redirects to the participant's own page."""
     request = JoinIn(prolific_pid=PROLIFIC_PID, study_id=STUDY_ID, session_id=SESSION_ID)
-    token, _ = flow.join(session, study, request)
+    with db.write() as session:
+        token, _ = flow.join(session, study, request)
     return RedirectResponse(f"/p/{token}", status_code=303)
 
 
@@ -51,7 +52,8 @@ def participant_page(token: Token, request: Request) -> Response:
 
 
 @router.get("/api/health", response_model=Health, responses=responses(503))
-def health(study: CurrentStudy, session: ReadSession) -> Health:
+def health(study: CurrentStudy, db: Db) -> Health:
     """The server answers and its database is reachable."""
-    session.connection()
+    with db.read() as session:
+        session.connection()
     return Health(status="ok", study=study.hash)

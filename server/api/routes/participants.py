@@ -11,7 +11,7 @@ from typing import Annotated
 from fastapi import APIRouter, Path
 from pydantic import BaseModel, ConfigDict
 
-from server.api.deps import CurrentStudy, ReadParticipant, ReadSession, WriteParticipant, WriteSession
+from server.api.deps import CurrentStudy, Db, Token, reading, writing
 from server.api.errors import responses
 from server.schemas import (
     ConsentIn,
@@ -33,54 +33,59 @@ WRITE_ERRORS = responses(400, 404, 409, 413, 422, 503)
 
 
 @router.post("", status_code=201, response_model=JoinedView, responses=responses(413, 422, 503))
-def join(request: JoinIn, study: CurrentStudy, session: WriteSession) -> JoinedView:
+def join(request: JoinIn, study: CurrentStudy, db: Db) -> JoinedView:
     """Join the study; the answer carries the participant's token (their only key)."""
-    token, ctx = flow.join(session, study, request)
-    return JoinedView(token=token, url=f"/p/{token}", view=views.participant_view(session, ctx))
+    with db.write() as session:
+        token, ctx = flow.join(session, study, request)
+        return JoinedView(token=token, url=f"/p/{token}", view=views.participant_view(session, ctx))
 
 
 @router.get("/{token}", response_model=ParticipantView, responses=responses(404, 422, 503))
-def read(ctx: ReadParticipant, session: ReadSession) -> ParticipantView:
+def read(token: Token, db: Db) -> ParticipantView:
     """Everything the page needs to render the participant's current stage (a reload resumes here)."""
-    return views.participant_view(session, ctx)
+    with reading(db, token) as (session, ctx):
+        return views.participant_view(session, ctx)
 
 
 @router.post("/{token}/consent", response_model=ParticipantView, responses=WRITE_ERRORS)
-def consent(request: ConsentIn, ctx: WriteParticipant, session: WriteSession) -> ParticipantView:
+def consent(token: Token, request: ConsentIn, db: Db) -> ParticipantView:
     """Give (or refuse) consent."""
-    flow.consent(session, ctx, request.consent)
-    return views.participant_view(session, ctx)
+    with writing(db, token) as (session, ctx):
+        flow.consent(session, ctx, request.consent)
+        return views.participant_view(session, ctx)
 
 
 @router.post("/{token}/instructions", response_model=ParticipantView, responses=WRITE_ERRORS)
-def instructions(ctx: WriteParticipant, session: WriteSession) -> ParticipantView:
+def instructions(token: Token, db: Db) -> ParticipantView:
     """Confirm the instructions were read; the first training task opens."""
-    flow.finish_instructions(session, ctx)
-    return views.participant_view(session, ctx)
+    with writing(db, token) as (session, ctx):
+        flow.finish_instructions(session, ctx)
+        return views.participant_view(session, ctx)
 
 
 @router.post("/{token}/steps/{seq}", response_model=StepOutcome, responses=WRITE_ERRORS)
-def step(seq: Seq, request: StepIn, ctx: WriteParticipant, session: WriteSession) -> StepOutcome:
+def step(token: Token, seq: Seq, request: StepIn, db: Db) -> StepOutcome:
     """Submit the human's action for the open step ``seq``; a retry with the same action is safe."""
-    row = flow.submit_step(session, ctx, seq, request.action, request.response_time_ms)
-    result = views.step_result(ctx.plans[row.block_index], row)
-    return StepOutcome(result=result, view=views.participant_view(session, ctx))
+    with writing(db, token) as (session, ctx):
+        row = flow.submit_step(session, ctx, seq, request.action, request.response_time_ms)
+        result = views.step_result(ctx.plans[row.block_index], row)
+        return StepOutcome(result=result, view=views.participant_view(session, ctx))
 
 
 @router.post("/{token}/surveys/{block}", response_model=ParticipantView, responses=WRITE_ERRORS)
-def survey(
-    block: BlockIndex, request: SurveyIn, ctx: WriteParticipant, session: WriteSession
-) -> ParticipantView:
+def survey(token: Token, block: BlockIndex, request: SurveyIn, db: Db) -> ParticipantView:
     """Answer the Likert items about the partner of ``block``; the next partner starts."""
-    answers.submit_survey(session, ctx, block, request.answers)
-    return views.participant_view(session, ctx)
+    with writing(db, token) as (session, ctx):
+        answers.submit_survey(session, ctx, block, request.answers)
+        return views.participant_view(session, ctx)
 
 
 @router.post("/{token}/questionnaire", response_model=ParticipantView, responses=WRITE_ERRORS)
-def questionnaire(request: QuestionnaireIn, ctx: WriteParticipant, session: WriteSession) -> ParticipantView:
+def questionnaire(token: Token, request: QuestionnaireIn, db: Db) -> ParticipantView:
     """Answer the final questionnaire; the answer shows the completion code once all is stored."""
-    answers.submit_questionnaire(session, ctx, request.answers)
-    return views.participant_view(session, ctx)
+    with writing(db, token) as (session, ctx):
+        answers.submit_questionnaire(session, ctx, request.answers)
+        return views.participant_view(session, ctx)
 
 
 class EventIn(BaseModel):
@@ -98,6 +103,7 @@ class EventStored(BaseModel):
 
 
 @router.post("/{token}/events", status_code=202, response_model=EventStored, responses=WRITE_ERRORS)
-def event(request: EventIn, ctx: WriteParticipant, session: WriteSession) -> EventStored:
+def event(token: Token, request: EventIn, db: Db) -> EventStored:
     """Log a page load, reload, the page hidden or shown, or focus lost or regained."""
-    return EventStored(stored=events.log_browser_event(session, ctx.participant, request.kind))
+    with writing(db, token) as (session, ctx):
+        return EventStored(stored=events.log_browser_event(session, ctx.participant, request.kind))
