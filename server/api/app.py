@@ -33,9 +33,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         revision, head = current_revision(settings.database_url), head_revision()
         if revision != head:
             raise RuntimeError(f"the database is at migration {revision}, not {head}: run `icpl db upgrade`")
-        app.state.db = Database(
-            create_db_engine(settings.database_url, busy_timeout_ms=settings.sqlite_busy_timeout_ms)
-        )
+        timeout_ms = settings.sqlite_busy_timeout_ms
+        engine = create_db_engine(settings.database_url, busy_timeout_ms=timeout_ms)
+        app.state.db = Database(engine, lock_timeout_s=timeout_ms / 1000)
         try:
             yield
         finally:

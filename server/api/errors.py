@@ -1,8 +1,8 @@
 """Errors mapped to HTTP once.
 
-Domain errors, validation errors (short, never echoing the
-input, unlike FastAPI's default 422), database conflicts, and a busy database (locked, or no
-pooled connection free in time) as a 503 to retry.
+Domain errors, validation errors (short, never echoing the input, unlike FastAPI's default 422),
+database conflicts, and a busy database (locked, no pooled connection free in time, or no turn
+at SQLite's write gate) as a 503 to retry.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from sqlalchemy.exc import IntegrityError, OperationalError
 from sqlalchemy.exc import TimeoutError as PoolTimeoutError
 from starlette.exceptions import HTTPException
 
+from server.db.engine import DatabaseBusyError
 from server.schemas import Message
 from server.services.errors import DomainError
 
@@ -67,6 +68,7 @@ def install(app: FastAPI) -> None:
     app.add_exception_handler(IntegrityError, integrity)
     app.add_exception_handler(OperationalError, busy)
     app.add_exception_handler(PoolTimeoutError, busy)
+    app.add_exception_handler(DatabaseBusyError, busy)
 
 
 def responses(*statuses: int) -> dict[int | str, dict[str, object]]:

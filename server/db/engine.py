@@ -10,20 +10,23 @@ participant row with ``SELECT ... FOR UPDATE``.
 
 from __future__ import annotations
 
+import fcntl
+import os
 import threading
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import Any
 
 from sqlalchemy import Engine, create_engine, event
-from sqlalchemy.engine import Connection, make_url
+from sqlalchemy.engine import URL, Connection, make_url
 from sqlalchemy.orm import Session, sessionmaker
 
 _BEGIN_OPTION = "icpl_sqlite_begin"
 
 
-def _sqlite_file(url: str) -> Path | None:
+def _sqlite_file(url: str | URL) -> Path | None:
     database = make_url(url).database
     if not database or database == ":memory:" or database.startswith("file:"):
         return None
@@ -58,24 +61,87 @@ def create_db_engine(url: str, *, busy_timeout_ms: int = 15_000) -> Engine:
     return engine
 
 
-class Database:
-    """Sessions over one engine: ``write()`` and ``read()`` each own one transaction."""
+class DatabaseBusyError(RuntimeError):
+    """A writer waited longer than the busy timeout for its turn (answered 503, to retry)."""
 
-    def __init__(self, engine: Engine) -> None:
+
+class WriteGate:
+    """SQLite writers of every process, one at a time, each woken as soon as the previous one ends.
+
+    SQLite admits one writer and makes the others poll with growing sleeps (up to 100 ms), so a
+    process whose own writers hand the lock on to each other starves the other processes
+    (seconds of tail latency under load). Here a process's writers queue on a thread lock, and
+    the one at its head takes an exclusive ``flock`` on ``<database>.write-lock``, which the
+    kernel hands on when it is released (or when its process dies). SQLite's own lock is then
+    always free for the writer holding the gate; other programs writing the file still wait on
+    it through the busy timeout.
+    """
+
+    def __init__(self, path: Path | None, timeout_s: float) -> None:
+        self._threads = threading.Lock()
+        self._path = None if path is None else path.with_name(path.name + ".write-lock")
+        self._timeout_s = timeout_s
+        self._fd: int | None = None
+
+    def _file(self) -> int:
+        assert self._path is not None
+        if self._fd is None:
+            self._fd = os.open(self._path, os.O_RDWR | os.O_CREAT, 0o600)
+        return self._fd
+
+    @contextmanager
+    def held(self) -> Iterator[None]:
+        """Hold the gate; ``DatabaseBusyError`` after the busy timeout."""
+        deadline = time.monotonic() + self._timeout_s
+        if not self._threads.acquire(timeout=self._timeout_s):
+            raise DatabaseBusyError("waited too long for the database")
+        try:
+            if self._path is not None:
+                self._lock_file(deadline)
+            try:
+                yield
+            finally:
+                if self._path is not None:
+                    fcntl.flock(self._file(), fcntl.LOCK_UN)
+        finally:
+            self._threads.release()
+
+    def _lock_file(self, deadline: float) -> None:
+        # flock cannot time out, so a waiter asks again every millisecond, at most one per process.
+        while True:
+            try:
+                fcntl.flock(self._file(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+                return
+            except BlockingIOError:
+                if time.monotonic() > deadline:
+                    raise DatabaseBusyError("waited too long for the database") from None
+                time.sleep(0.001)
+
+    def close(self) -> None:
+        """Close the lock file."""
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+
+class Database:
+    """Sessions over one engine: ``write()`` and ``read()`` each own one transaction.
+
+    On SQLite, writers pass a ``WriteGate`` first (``lock_timeout_s``: how long one may wait).
+    """
+
+    def __init__(self, engine: Engine, *, lock_timeout_s: float = 15.0) -> None:
         self.engine = engine
         self.is_sqlite = engine.dialect.name == "sqlite"
         reader = engine.execution_options(**{_BEGIN_OPTION: "DEFERRED"}) if self.is_sqlite else engine
         self._writer = sessionmaker(engine, expire_on_commit=False)
         self._reader = sessionmaker(reader, expire_on_commit=False)
-        # SQLite admits one writer at a time and makes the others poll with growing sleeps, which
-        # starves some of them (seconds of tail latency under load): this process's writers queue
-        # on a lock instead, so only the processes poll.
-        self._write_lock = threading.Lock() if self.is_sqlite else None
+        self._gate = WriteGate(_sqlite_file(engine.url), lock_timeout_s) if self.is_sqlite else None
 
     @contextmanager
     def write(self) -> Iterator[Session]:
         """A session in a write transaction, committed when the block ends without an error."""
-        with self._write_lock or nullcontext(), self._writer() as session, session.begin():
+        with self._gate.held() if self._gate else nullcontext(), self._writer() as session, session.begin():
             yield session
 
     @contextmanager
@@ -85,5 +151,7 @@ class Database:
             yield session
 
     def dispose(self) -> None:
-        """Close every pooled connection."""
+        """Close every pooled connection (and the write gate's file)."""
         self.engine.dispose()
+        if self._gate is not None:
+            self._gate.close()

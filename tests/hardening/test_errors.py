@@ -1,14 +1,18 @@
-"""A database too busy to give a connection in time is a 503 to retry, never a 500."""
+"""A database too busy to give a connection (or its write gate) in time is a 503 to retry, never a 500."""
 
 import asyncio
+import fcntl
+import os
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import httpx
+import pytest
 from fastapi import FastAPI
 from sqlalchemy import create_engine, text
 
 from server.api import errors
+from tests.server.helpers import live_server
 
 
 def test_a_pool_timeout_is_a_503_the_bots_retry(tmp_path: Path):
@@ -38,3 +42,25 @@ def test_a_pool_timeout_is_a_503_the_bots_retry(tmp_path: Path):
         engine.dispose()
     assert free.json() == {"one": 1}
     assert busy.status_code == 503 and busy.json() == {"detail": "the database is busy; retry"}
+
+
+@pytest.mark.e2e
+def test_a_writer_kept_from_the_sqlite_write_gate_gets_a_503_and_stores_nothing(tmp_path: Path, monkeypatch):
+    # Another process holds the gate (the flock beside the database) past the busy timeout.
+    monkeypatch.setenv("ICPL_SQLITE_BUSY_TIMEOUT_MS", "300")
+    with live_server(tmp_path) as server:
+        joined = httpx.post(f"{server.url}/api/participants", json={"bot": True}, timeout=30)
+        token = joined.json()["token"]
+        consent = f"{server.url}/api/participants/{token}/consent"
+        gate = os.open(tmp_path / "icpl.sqlite3.write-lock", os.O_RDWR | os.O_CREAT)
+        try:
+            fcntl.flock(gate, fcntl.LOCK_EX)
+            busy = httpx.post(consent, json={"consent": True}, timeout=30)
+            stored = httpx.get(f"{server.url}/api/participants/{token}", timeout=30).json()["stage"]
+        finally:
+            fcntl.flock(gate, fcntl.LOCK_UN)
+            os.close(gate)
+        retried = httpx.post(consent, json={"consent": True}, timeout=30)
+    assert busy.status_code == 503 and busy.json() == {"detail": "the database is busy; retry"}
+    assert stored == "consent"
+    assert retried.status_code == 200 and retried.json()["stage"] == "instructions"
