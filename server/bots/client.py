@@ -7,14 +7,22 @@ sends the same request again.
 
 from __future__ import annotations
 
+import ssl
 import time
 from collections.abc import Callable
+from functools import cache
 from typing import Any
 
 import httpx
 
 Observer = Callable[[str, str, int, float], None]
 """Told of every answered request: the method, the path, the status and the seconds it took."""
+
+
+@cache
+def _tls() -> ssl.SSLContext:
+    """One TLS context for every client: loading the CA store takes about 50 ms here, per client."""
+    return ssl.create_default_context()
 
 
 class BotError(RuntimeError):
@@ -31,7 +39,7 @@ class RetryingClient:
     """
 
     def __init__(self, base_url: str, *, patience: float = 60.0, observer: Observer | None = None) -> None:
-        self._http = httpx.Client(base_url=base_url, timeout=30.0)
+        self._http = httpx.Client(base_url=base_url, timeout=30.0, verify=_tls())
         self.patience = patience
         self.observer = observer
         self.retries = 0
