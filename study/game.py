@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -213,11 +214,21 @@ class ICPLGame:
         joint.setflags(write=False)
         return joint
 
+    @overload
+    def combine(self, task: float, robot: float, human: float) -> float: ...
+    @overload
+    def combine(self, task: FloatArray, robot: FloatArray, human: FloatArray) -> FloatArray: ...
+    def combine(
+        self, task: float | FloatArray, robot: float | FloatArray, human: float | FloatArray
+    ) -> object:
+        """The composite reward ``w_T task + w_r robot + w_h human`` of its components (section 3)."""
+        w_task, w_robot, w_human = self.composite_weights
+        return w_task * task + w_robot * robot + w_human * human
+
     def composite_reward(self, theta: int) -> FloatArray:
         """``C[s, a_r, a_h, s']`` under hypothesis ``theta`` (section 3)."""
         self._check_theta(theta)
-        w_task, w_robot, w_human = self.composite_weights
-        return np.asarray(w_task * self.R_task + w_robot * self.R_robot + w_human * self.R_human[theta])
+        return np.asarray(self.combine(self.R_task, self.R_robot, self.R_human[theta]))
 
     @cached_property
     def expected_known_reward(self) -> FloatArray:

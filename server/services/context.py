@@ -5,7 +5,7 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass
 
-from sqlalchemy import select
+from sqlalchemy import bindparam, select
 from sqlalchemy.dialects.postgresql import insert as postgresql_insert
 from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 from sqlalchemy.orm import Session
@@ -63,12 +63,14 @@ def plans_for(participant: Participant, study: LoadedStudy) -> tuple[BlockPlan, 
     return block_plans(study.definition, list(participant.partner_order), human, robot)
 
 
+_BY_TOKEN = select(Participant).where(Participant.token_hash == bindparam("token_hash"))
+_BY_TOKEN_TO_WRITE = _BY_TOKEN.with_for_update()
+
+
 def load_participant(session: Session, token: str, *, for_update: bool) -> ParticipantContext:
     """The participant with this token (locked for writing when ``for_update``); 404 otherwise."""
-    query = select(Participant).where(Participant.token_hash == token_hash(token))
-    if for_update:
-        query = query.with_for_update()
-    participant = session.execute(query).scalar_one_or_none()
+    query = _BY_TOKEN_TO_WRITE if for_update else _BY_TOKEN
+    participant = session.execute(query, {"token_hash": token_hash(token)}).scalar_one_or_none()
     if participant is None:
         raise NotFoundError("unknown participant token")
     if for_update:

@@ -8,13 +8,14 @@ transaction; each call is safe to retry (a repeat of what is stored answers as b
 from __future__ import annotations
 
 import secrets
+from dataclasses import dataclass
 
 import numpy as np
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from server.db.base import utc_now
-from server.db.models import Block, Participant, StepRecord
+from server.db.models import Block, Participant
 from server.definition.loader import LoadedStudy
 from server.schemas import JoinIn
 from server.services import steps
@@ -101,14 +102,15 @@ def finish_instructions(session: Session, ctx: ParticipantContext) -> None:
         raise ConflictError(f"the instructions are not open (stage: {participant.stage})")
 
 
-def start_block(session: Session, ctx: ParticipantContext, index: int) -> None:
-    """Begin block ``index`` by opening its first step, or the questionnaire after the last block."""
+def start_block(session: Session, ctx: ParticipantContext, index: int) -> steps.Played | None:
+    """Begin block ``index`` by opening its first step (returned), or the questionnaire after the last."""
     participant = ctx.participant
     participant.block_index = min(index, len(ctx.plans) - 1) if ctx.plans else 0
     if index >= len(ctx.plans):
         set_stage(session, participant, "questionnaire")
-        return
+        return None
     plan = ctx.plans[index]
+    seq = steps.next_seq(session, participant.id)
     block = Block(
         participant_id=participant.id,
         block_index=index,
@@ -120,9 +122,18 @@ def start_block(session: Session, ctx: ParticipantContext, index: int) -> None:
         started_at=utc_now(),
     )
     session.add(block)
-    session.flush()
     set_stage(session, participant, "training" if plan.kind == "training" else "play", new_block=True)
-    steps.open_step(session, participant, plan, block, 0, 0, plan.game.initial_state)
+    return steps.open_step(
+        session,
+        participant,
+        plan,
+        block.robot_seed,
+        [],
+        seq=seq,
+        round_index=0,
+        step_index=0,
+        state=plan.game.initial_state,
+    )
 
 
 def _block(session: Session, participant_id: int, index: int) -> Block:
@@ -130,49 +141,86 @@ def _block(session: Session, participant_id: int, index: int) -> Block:
     return session.execute(query).scalar_one()
 
 
+@dataclass(frozen=True)
+class Submitted:
+    """A stored step, and the rows of the block the participant is now in if a step is open there."""
+
+    row: steps.Played
+    block_rows: list[steps.Played] | None
+
+
 def submit_step(
     session: Session, ctx: ParticipantContext, seq: int, action: int, response_time_ms: float | None
-) -> StepRecord:
+) -> Submitted:
     """Store the human's action for step ``seq`` and open what comes next.
 
     A repeat of a stored step with the same action returns the stored row; a different action,
-    or a step that is not the open one, is a ``ConflictError``.
+    or a step that is not the open one, is a ``ConflictError``. Everything is read before
+    anything is written (one flush at commit): the block's rows, then the robot's seed.
     """
     participant = ctx.participant
-    row = session.execute(
-        select(StepRecord).where(StepRecord.participant_id == participant.id, StepRecord.seq == seq)
-    ).scalar_one_or_none()
-    if row is None or (row.human_action is None and participant.stage not in ("training", "play")):
+    rows = steps.block_steps(session, participant.id, participant.block_index)
+    playing = participant.stage in ("training", "play")
+    if not (playing and rows and rows[-1].seq == seq and rows[-1].human_action is None):
+        return Submitted(_stored_step(session, participant, seq, action), None)
+    plan = ctx.plans[participant.block_index]
+    seed = steps.robot_seed(session, participant.id, plan.index)
+    row = steps.complete_step(session, participant, plan, rows[-1], action, response_time_ms)
+    rows[-1] = row
+    opened = _advance(session, ctx, plan, seed, rows)
+    if opened is None:
+        return Submitted(row, None)
+    return Submitted(row, [*rows, opened] if opened.block_index == plan.index else [opened])
+
+
+def _stored_step(session: Session, participant: Participant, seq: int, action: int) -> steps.Played:
+    """Step ``seq`` when it is not the open step: its stored row if ``action`` repeats it, else a conflict."""
+    row = steps.step_at(session, participant.id, seq)
+    if row is None or row.human_action is None:
         latest = steps.latest_step(session, participant.id)
         open_seq = latest.seq if latest is not None and latest.human_action is None else None
         where = f"the open step is {open_seq}" if open_seq is not None else "no step is open"
         raise ConflictError(f"step {seq} is not open; {where}")
-    if row.human_action is not None:
-        if row.human_action != action:
-            raise ConflictError(f"step {seq} was already stored with a different action")
-        return row
-    plan = ctx.plans[row.block_index]
-    steps.complete_step(participant, plan, row, action, response_time_ms)
-    _advance(session, ctx, plan, row)
+    if row.human_action != action:
+        raise ConflictError(f"step {seq} was already stored with a different action")
     return row
 
 
-def _advance(session: Session, ctx: ParticipantContext, plan: BlockPlan, row: StepRecord) -> None:
+def _advance(
+    session: Session, ctx: ParticipantContext, plan: BlockPlan, seed: int, rows: list[steps.Played]
+) -> steps.Played | None:
+    """After the last of ``rows`` was completed: the next step, round, block or stage (the opened step)."""
     participant = ctx.participant
-    block = _block(session, participant.id, plan.index)
+    row = rows[-1]
     over, cleared = steps.round_over(plan, row)
     if not over:
         assert row.state_after is not None
-        steps.open_step(
-            session, participant, plan, block, row.round_index, row.step_index + 1, row.state_after
+        return steps.open_step(
+            session,
+            participant,
+            plan,
+            seed,
+            rows,
+            seq=row.seq + 1,
+            round_index=row.round_index,
+            step_index=row.step_index + 1,
+            state=row.state_after,
         )
-        return
     more_rounds = not cleared if plan.rounds is None else row.round_index + 1 < plan.rounds
     if more_rounds:
-        steps.open_step(session, participant, plan, block, row.round_index + 1, 0, plan.game.initial_state)
-        return
-    block.finished_at = utc_now()
+        return steps.open_step(
+            session,
+            participant,
+            plan,
+            seed,
+            rows,
+            seq=row.seq + 1,
+            round_index=row.round_index + 1,
+            step_index=0,
+            state=plan.game.initial_state,
+        )
+    _block(session, participant.id, plan.index).finished_at = utc_now()
     if plan.kind == "training":
-        start_block(session, ctx, plan.index + 1)
-    else:
-        set_stage(session, participant, "survey")
+        return start_block(session, ctx, plan.index + 1)
+    set_stage(session, participant, "survey")
+    return None

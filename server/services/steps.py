@@ -5,22 +5,83 @@ from a robot state rebuilt by replaying the block's stored steps from ``initial_
 human's action can only arrive afterwards, so the robot never reacts to it (simultaneous moves).
 Completing the row with the human's action, the next state and every reward component happens
 in the caller's transaction: all of it is stored or none.
+
+Play reads and writes step rows with plain statements (``Played`` values, not ORM objects): a
+step is most of what the server does, and the ORM's bookkeeping was most of a step's cost.
 """
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from sqlalchemy import func, select
+from sqlalchemy import bindparam, func, insert, select, update
 from sqlalchemy.orm import Session
 
 from server.db.base import utc_now
 from server.db.models import Block, Participant, StepRecord
-from server.services.errors import InvalidInputError
+from server.services.errors import ConflictError, InvalidInputError
 from server.services.games import BlockPlan, robot_for
 from study.game import FloatArray
 from study.robots.base import Step
+
+
+@dataclass(frozen=True)
+class Played:
+    """A step row as play needs it: where it is, what both agents did, and what it earned.
+
+    The outcome fields are ``None`` while the step is open (the human has not acted yet).
+    """
+
+    seq: int
+    block_index: int
+    round_index: int
+    step_index: int
+    state_before: int
+    counts_before: list[int]
+    robot_action: int
+    human_action: int | None = None
+    state_after: int | None = None
+    counts_after: list[int] | None = None
+    reward_task: float | None = None
+    reward_robot: float | None = None
+    reward_human: float | None = None
+    reward_team: float | None = None
+
+
+_STEPS = StepRecord.metadata.tables[StepRecord.__tablename__]
+_PLAYED = [_STEPS.c[field.name] for field in dataclasses.fields(Played)]
+_OUTCOME = (
+    "human_action",
+    "state_after",
+    "counts_after",
+    "reward_task",
+    "reward_robot",
+    "reward_human",
+    "reward_team",
+)
+"""What completing a step stores, besides the time."""
+
+# Statements are built once: building and keying one costs more here than running it.
+_BLOCK_STEPS = (
+    select(*_PLAYED)
+    .where(_STEPS.c.participant_id == bindparam("participant"), _STEPS.c.block_index == bindparam("block"))
+    .order_by(_STEPS.c.seq)
+)
+_STEP_AT = select(*_PLAYED).where(
+    _STEPS.c.participant_id == bindparam("participant"), _STEPS.c.seq == bindparam("seq")
+)
+_ROBOT_SEED = select(Block.robot_seed).where(
+    Block.participant_id == bindparam("participant"), Block.block_index == bindparam("block")
+)
+_OPEN = insert(_STEPS)
+_COMPLETE = update(_STEPS).where(
+    _STEPS.c.participant_id == bindparam("where_participant"),
+    _STEPS.c.seq == bindparam("where_seq"),
+    _STEPS.c.human_action.is_(None),
+)
 
 
 def _floats(values: FloatArray | None) -> list[float | None] | None:
@@ -36,14 +97,23 @@ def counts_of(plan: BlockPlan, state: int) -> list[int]:
     return [int(c) for c in states[state]]
 
 
-def block_steps(session: Session, participant_id: int, block_index: int) -> list[StepRecord]:
-    """The block's step rows in order (the last one may still be open)."""
-    query = (
-        select(StepRecord)
-        .where(StepRecord.participant_id == participant_id, StepRecord.block_index == block_index)
-        .order_by(StepRecord.seq)
+def block_steps(session: Session, participant_id: int, block_index: int) -> list[Played]:
+    """The block's steps in order (the last one may still be open)."""
+    rows = session.connection().execute(_BLOCK_STEPS, {"participant": participant_id, "block": block_index})
+    return [Played(*row) for row in rows]
+
+
+def step_at(session: Session, participant_id: int, seq: int) -> Played | None:
+    """The participant's step ``seq``, if there is one."""
+    row = session.connection().execute(_STEP_AT, {"participant": participant_id, "seq": seq}).one_or_none()
+    return None if row is None else Played(*row)
+
+
+def robot_seed(session: Session, participant_id: int, block_index: int) -> int:
+    """The seed stored for the block's robot."""
+    return int(
+        session.execute(_ROBOT_SEED, {"participant": participant_id, "block": block_index}).scalar_one()
     )
-    return list(session.execute(query).scalars())
 
 
 def latest_step(session: Session, participant_id: int) -> StepRecord | None:
@@ -63,13 +133,13 @@ def next_seq(session: Session, participant_id: int) -> int:
     return 0 if value is None else int(value) + 1
 
 
-def as_step(row: StepRecord) -> Step:
-    """A completed row as the ``Step`` robots observe."""
+def as_step(row: Played) -> Step:
+    """A completed step as the ``Step`` robots observe."""
     assert row.human_action is not None and row.state_after is not None
     return Step(row.state_before, row.robot_action, row.human_action, row.state_after)
 
 
-def robot_state(robot: Any, completed: list[StepRecord], round_index: int) -> Any:
+def robot_state(robot: Any, completed: list[Played], round_index: int) -> Any:
     """Rebuild the robot's state at the current step by replaying the block's completed steps."""
     state = robot.initial_state()
     for r in range(round_index + 1):
@@ -84,42 +154,48 @@ def open_step(
     session: Session,
     participant: Participant,
     plan: BlockPlan,
-    block: Block,
+    seed: int,
+    completed: list[Played],
+    *,
+    seq: int,
     round_index: int,
     step_index: int,
     state: int,
-) -> StepRecord:
-    """Decide the robot's action in ``state`` and store the opened step."""
-    completed = [
-        row for row in block_steps(session, participant.id, plan.index) if row.human_action is not None
-    ]
-    robot = robot_for(plan, block.robot_seed)
+) -> Played:
+    """Decide the robot's action in ``state`` from the block's ``completed`` steps; store the step.
+
+    ``seed`` is the block's stored robot seed and ``seq`` the participant's next sequence number.
+    """
+    robot = robot_for(plan, seed)
     decision = robot.decide(robot_state(robot, completed, round_index), state)
-    row = StepRecord(
-        participant_id=participant.id,
-        seq=next_seq(session, participant.id),
-        block_index=plan.index,
-        round_index=round_index,
-        step_index=step_index,
-        state_before=state,
-        counts_before=counts_of(plan, state),
-        robot_action=int(decision.action),
-        robot_scores=_floats(decision.scores) or [],
-        belief=_floats(decision.belief),
-        predicted_human=_floats(decision.predicted_human),
-        information_gain=_floats(decision.information_gain),
-        alpha=None if decision.alpha is None else float(decision.alpha),
-        opened_at=utc_now(),
+    row = Played(
+        seq, plan.index, round_index, step_index, state, counts_of(plan, state), int(decision.action)
     )
-    session.add(row)
-    session.flush()
+    session.connection().execute(
+        _OPEN,
+        {
+            "participant_id": participant.id,
+            **dataclasses.asdict(row),
+            "robot_scores": _floats(decision.scores) or [],
+            "belief": _floats(decision.belief),
+            "predicted_human": _floats(decision.predicted_human),
+            "information_gain": _floats(decision.information_gain),
+            "alpha": None if decision.alpha is None else float(decision.alpha),
+            "opened_at": utc_now(),
+        },
+    )
     return row
 
 
 def complete_step(
-    participant: Participant, plan: BlockPlan, row: StepRecord, action: int, response_time_ms: float | None
-) -> None:
-    """Apply the human's ``action`` to the open ``row``: next state and every reward component.
+    session: Session,
+    participant: Participant,
+    plan: BlockPlan,
+    row: Played,
+    action: int,
+    response_time_ms: float | None,
+) -> Played:
+    """Store the human's ``action`` in the open ``row``: the next state and every reward component.
 
     The next state is drawn from ``T`` with a generator seeded by the participant's seed and the
     step's sequence number, so any worker computes the same outcome.
@@ -130,18 +206,30 @@ def complete_step(
         raise InvalidInputError(f"action {action} is not available in this state")
     rng = np.random.default_rng([participant.seed, row.seq])
     s_next = int(rng.choice(game.n_states, p=game.T[s, a_r, action]))
-    row.human_action = action
-    row.state_after = s_next
-    row.counts_after = counts_of(plan, s_next)
-    row.reward_task = float(game.R_task[s, a_r, action, s_next])
-    row.reward_robot = float(game.R_robot[s, a_r, action, s_next])
-    row.reward_human = float(game.R_human[plan.theta, s, a_r, action, s_next])
-    row.reward_team = float(game.composite_reward(plan.theta)[s, a_r, action, s_next])
-    row.submitted_at = utc_now()
-    row.response_time_ms = response_time_ms
+    task = float(game.R_task[s, a_r, action, s_next])
+    robot = float(game.R_robot[s, a_r, action, s_next])
+    human = float(game.R_human[plan.theta, s, a_r, action, s_next])
+    done = dataclasses.replace(
+        row,
+        human_action=action,
+        state_after=s_next,
+        counts_after=counts_of(plan, s_next),
+        reward_task=task,
+        reward_robot=robot,
+        reward_human=human,
+        reward_team=game.combine(task, robot, human),
+    )
+    outcome = {name: getattr(done, name) for name in _OUTCOME}
+    where = {"where_participant": participant.id, "where_seq": row.seq}
+    stored = session.connection().execute(
+        _COMPLETE, {**where, **outcome, "submitted_at": utc_now(), "response_time_ms": response_time_ms}
+    )
+    if stored.rowcount != 1:
+        raise ConflictError(f"step {row.seq} is no longer open")
+    return done
 
 
-def round_over(plan: BlockPlan, row: StepRecord) -> tuple[bool, bool]:
+def round_over(plan: BlockPlan, row: Played | StepRecord) -> tuple[bool, bool]:
     """Whether the completed ``row`` ends its round, and whether the table was cleared."""
     assert row.state_after is not None
     cleared = bool(plan.game.terminal[row.state_after])

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from sqlalchemy.orm import Session
 
-from server.db.models import StepRecord
 from server.schemas import (
     ActionView,
     CompletionView,
@@ -27,7 +26,7 @@ from server.services.games import BlockPlan
 from study.domains.decluttering import get_preset
 
 
-def step_result(plan: BlockPlan, row: StepRecord) -> StepResultView:
+def step_result(plan: BlockPlan, row: steps.Played) -> StepResultView:
     """A completed step as the participant sees it."""
     assert row.human_action is not None and row.counts_after is not None
     over, cleared = steps.round_over(plan, row)
@@ -52,10 +51,11 @@ def step_result(plan: BlockPlan, row: StepRecord) -> StepResultView:
     )
 
 
-def _task(session: Session, ctx: ParticipantContext) -> TaskView:
+def _task(session: Session, ctx: ParticipantContext, rows: list[steps.Played] | None) -> TaskView:
     participant = ctx.participant
     plan = ctx.plans[participant.block_index]
-    rows = steps.block_steps(session, participant.id, plan.index)
+    if rows is None:
+        rows = steps.block_steps(session, participant.id, plan.index)
     current = rows[-1]
     done = [row for row in rows if row.human_action is not None]
     definition = ctx.study.definition
@@ -116,8 +116,13 @@ def _task(session: Session, ctx: ParticipantContext) -> TaskView:
     )
 
 
-def participant_view(session: Session, ctx: ParticipantContext) -> ParticipantView:
-    """Everything the page needs for the participant's current stage."""
+def participant_view(
+    session: Session, ctx: ParticipantContext, block_rows: list[steps.Played] | None = None
+) -> ParticipantView:
+    """Everything the page needs for the participant's current stage.
+
+    ``block_rows``, when the caller has them, are the current block's step rows in order.
+    """
     participant = ctx.participant
     definition = ctx.study.definition
     texts = definition.texts
@@ -143,7 +148,7 @@ def participant_view(session: Session, ctx: ParticipantContext) -> ParticipantVi
             "declined": texts.declined,
         }[stage]
     elif stage in ("training", "play"):
-        view.task = _task(session, ctx)
+        view.task = _task(session, ctx, block_rows)
     elif stage == "survey":
         plan = ctx.plans[participant.block_index]
         items = [

@@ -67,9 +67,9 @@ def instructions(token: Token, db: Db) -> ParticipantView:
 def step(token: Token, seq: Seq, request: StepIn, db: Db) -> StepOutcome:
     """Submit the human's action for the open step ``seq``; a retry with the same action is safe."""
     with writing(db, token) as (session, ctx):
-        row = flow.submit_step(session, ctx, seq, request.action, request.response_time_ms)
-        result = views.step_result(ctx.plans[row.block_index], row)
-        return StepOutcome(result=result, view=views.participant_view(session, ctx))
+        stored = flow.submit_step(session, ctx, seq, request.action, request.response_time_ms)
+        result = views.step_result(ctx.plans[stored.row.block_index], stored.row)
+        return StepOutcome(result=result, view=views.participant_view(session, ctx, stored.block_rows))
 
 
 @router.post("/{token}/surveys/{block}", response_model=ParticipantView, responses=WRITE_ERRORS)
