@@ -2,51 +2,82 @@
 
 Every participant request of the API is idempotent (a repeat of what is stored answers as
 before), so a bot whose reply was lost, or whose server was killed and restarted, simply
-sends the same request again.
+sends the same request again. The client is the standard library's ``http.client`` over one
+kept-alive connection: it costs the load generator about a third of what ``httpx`` did per
+request (0.3 against 0.9 ms here), and the load generator shares the cores with the server.
 """
 
 from __future__ import annotations
 
-import ssl
+import http.client
+import json
 import time
 from collections.abc import Callable
-from functools import cache
 from typing import Any
-
-import httpx
+from urllib.parse import urlsplit
 
 Observer = Callable[[str, str, int, float], None]
 """Told of every answered request: the method, the path, the status and the seconds it took."""
-
-
-@cache
-def _tls() -> ssl.SSLContext:
-    """One TLS context for every client: loading the CA store takes about 50 ms here, per client."""
-    return ssl.create_default_context()
 
 
 class BotError(RuntimeError):
     """The server answered a bot with an error it cannot recover from."""
 
 
+TransportError = (OSError, http.client.HTTPException)
+"""What a lost, refused or broken connection raises (timeouts are ``OSError`` too)."""
+
+
 class RetryingClient:
     """``get``/``post`` returning decoded JSON; transport errors and 503s are retried.
 
     Args:
-        base_url: the server, e.g. ``http://127.0.0.1:8000``.
+        base_url: the server, e.g. ``http://127.0.0.1:8000`` (``https`` works too).
         patience: how many seconds one request may keep failing before giving up.
         observer: called after every answered request (the load benchmark records latencies).
     """
 
     def __init__(self, base_url: str, *, patience: float = 60.0, observer: Observer | None = None) -> None:
-        self._http = httpx.Client(base_url=base_url, timeout=30.0, verify=_tls())
+        url = urlsplit(base_url)
+        if url.scheme not in ("http", "https") or not url.hostname:
+            raise ValueError(f"base_url must be an http(s) address, not {base_url!r}")
+        self._https = url.scheme == "https"
+        self._host = url.hostname
+        self._port = url.port
+        self._prefix = url.path.rstrip("/")
+        self._connection: http.client.HTTPConnection | None = None
         self.patience = patience
         self.observer = observer
         self.retries = 0
 
     def close(self) -> None:
-        """Close the connections."""
-        self._http.close()
+        """Close the connection."""
+        if self._connection is not None:
+            self._connection.close()
+            self._connection = None
+
+    def _connect(self) -> http.client.HTTPConnection:
+        kind = http.client.HTTPSConnection if self._https else http.client.HTTPConnection
+        return kind(self._host, self._port, timeout=30.0)
+
+    def _exchange(self, method: str, path: str, body: dict[str, Any] | None) -> tuple[int, bytes]:
+        data = None if body is None else json.dumps(body).encode()
+        headers = {"Accept": "application/json"}
+        if data is not None:
+            headers["Content-Type"] = "application/json"
+        while True:
+            reused = self._connection is not None
+            connection = self._connection or self._connect()
+            self._connection = connection
+            try:
+                connection.request(method, self._prefix + path, body=data, headers=headers)
+                response = connection.getresponse()
+                return response.status, response.read()
+            except TransportError:
+                self.close()
+                if not reused:
+                    raise
+                # A kept-alive connection the server had closed: send once more on a new one.
 
     def request(self, method: str, path: str, body: dict[str, Any] | None = None) -> Any:
         """Send until answered (within ``patience``); ``BotError`` for any other error status."""
@@ -55,17 +86,17 @@ class RetryingClient:
         while True:
             started = time.perf_counter()
             try:
-                response = self._http.request(method, path, json=body)
-            except httpx.TransportError as error:
+                status, content = self._exchange(method, path, body)
+            except TransportError as error:
                 reason = type(error).__name__
             else:
                 if self.observer is not None:
-                    self.observer(method, path, response.status_code, time.perf_counter() - started)
-                if response.status_code != 503:
-                    if response.status_code >= 400:
-                        detail = response.text[:200]
-                        raise BotError(f"{method} {path} -> {response.status_code}: {detail}")
-                    return response.json()
+                    self.observer(method, path, status, time.perf_counter() - started)
+                if status != 503:
+                    if status >= 400:
+                        detail = content[:200].decode("utf-8", "replace")
+                        raise BotError(f"{method} {path} -> {status}: {detail}")
+                    return json.loads(content)
                 reason = "503"
             if time.monotonic() > deadline:
                 raise BotError(f"{method} {path}: still failing ({reason}) after {self.patience:.0f} s")

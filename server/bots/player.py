@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -69,11 +70,21 @@ def _block_game(task: dict[str, Any]) -> tuple[ICPLGame, int]:
     human = tuple(float(t["your_reward"]) for t in task["object_types"])
     robot = tuple(float(t["robot_reward"]) for t in task["object_types"])
     layout = tuple(int(t["start"]) for t in task["object_types"])
+    return _game(kinds, human, robot, layout, task["rules"]["preset"])
+
+
+@lru_cache(maxsize=256)
+def _game(
+    kinds: tuple[ObjectType, ...],
+    human: tuple[float, ...],
+    robot: tuple[float, ...],
+    layout: tuple[int, ...],
+    preset: str,
+) -> tuple[ICPLGame, int]:
+    """The game the page describes, and the human's own hypothesis in it (cached: bots share them)."""
     hypotheses = distinct_permutations(human)
     game = declutter_game(
-        DeclutterConfig(human, robot, layout, hypotheses),
-        preset=get_preset(task["rules"]["preset"]),
-        types=kinds,
+        DeclutterConfig(human, robot, layout, hypotheses), preset=get_preset(preset), types=kinds
     )
     return game, hypotheses.index(human)
 
