@@ -14,6 +14,7 @@ from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
 from server.api import errors
+from server.api.deps import ParticipantTurns
 from server.api.limits import BodyLimit
 from server.api.routes import experimenter, pages, participants
 from server.db.engine import Database, create_db_engine
@@ -36,6 +37,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         timeout_ms = settings.sqlite_busy_timeout_ms
         engine = create_db_engine(settings.database_url, busy_timeout_ms=timeout_ms)
         app.state.db = Database(engine, lock_timeout_s=timeout_ms / 1000)
+        app.state.turns = ParticipantTurns()
         try:
             yield
         finally:

@@ -1,4 +1,4 @@
-"""Request dependencies (the database and the study) and the units of work handlers run in.
+"""Request dependencies (the database, the study, turns) and the units of work handlers run in.
 
 A handler does all its database work in one ``with`` block, inside the one worker thread that
 FastAPI runs it in, and the block commits before the handler returns: a client never sees
@@ -10,10 +10,12 @@ load the threads blocked on that lock leave its holder no thread to finish in.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Annotated
+from typing import Annotated, TypeVar
 
+import anyio
+import anyio.to_thread
 from fastapi import Depends, Path, Request
 from sqlalchemy.orm import Session
 
@@ -22,6 +24,26 @@ from server.definition.loader import LoadedStudy
 from server.services.context import ParticipantContext, load_participant
 
 Token = Annotated[str, Path(min_length=16, max_length=64, pattern=r"^[A-Za-z0-9_-]+$")]
+T = TypeVar("T")
+
+
+class ParticipantTurns:
+    """Participant requests run their work in a worker thread, one at a time per process.
+
+    Their work is Python from end to end (the robot's planning, building the view), so threads
+    of one process only take turns at the interpreter lock; with many at once, a writer holding
+    SQLite's write gate kept waiting for that lock, and all writers with it. Measured with 60
+    bot sessions, 20 at once: 181 requests/s with FastAPI's 40 threads in 2 workers, 232 with
+    one thread each in 4. Run more workers than cores (``icpl serve --workers``). Other routes
+    (the health check, the experimenter's) keep FastAPI's own pool.
+    """
+
+    def __init__(self) -> None:
+        self._limiter = anyio.CapacityLimiter(1)
+
+    async def run(self, work: Callable[[], T]) -> T:
+        """Run ``work`` in a worker thread when this process's turn is free."""
+        return await anyio.to_thread.run_sync(work, limiter=self._limiter)
 
 
 async def database(request: Request) -> Database:
@@ -38,7 +60,15 @@ async def current_study(request: Request) -> LoadedStudy:
     return study
 
 
+async def participant_turns(request: Request) -> ParticipantTurns:
+    """The app's ``ParticipantTurns``."""
+    turns = request.app.state.turns
+    assert isinstance(turns, ParticipantTurns)
+    return turns
+
+
 Db = Annotated[Database, Depends(database)]
+Turns = Annotated[ParticipantTurns, Depends(participant_turns)]
 CurrentStudy = Annotated[LoadedStudy, Depends(current_study)]
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass
 
-from sqlalchemy import bindparam, select
+from sqlalchemy import bindparam, select, update
 from sqlalchemy.dialects.postgresql import insert as postgresql_insert
 from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 from sqlalchemy.orm import Session
@@ -65,6 +65,12 @@ def plans_for(participant: Participant, study: LoadedStudy) -> tuple[BlockPlan, 
 
 _BY_TOKEN = select(Participant).where(Participant.token_hash == bindparam("token_hash"))
 _BY_TOKEN_TO_WRITE = _BY_TOKEN.with_for_update()
+_PARTICIPANTS = Participant.metadata.tables[Participant.__tablename__]
+_TOUCH = (
+    update(_PARTICIPANTS)
+    .where(_PARTICIPANTS.c.id == bindparam("participant"))
+    .values(active_at=bindparam("now"))
+)
 
 
 def load_participant(session: Session, token: str, *, for_update: bool) -> ParticipantContext:
@@ -77,3 +83,8 @@ def load_participant(session: Session, token: str, *, for_update: bool) -> Parti
         participant.active_at = utc_now()
     study = study_version(session, participant.study_hash)
     return ParticipantContext(participant, study, plans_for(participant, study))
+
+
+def touch(session: Session, participant_id: int) -> None:
+    """Record that the participant was active just now (what loading them ``for_update`` does)."""
+    session.connection().execute(_TOUCH, {"participant": participant_id, "now": utc_now()})

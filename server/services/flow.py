@@ -23,7 +23,7 @@ from server.services.assignment import individual_rewards, partner_order
 from server.services.context import ParticipantContext, plans_for, store_study, token_hash
 from server.services.errors import ConflictError
 from server.services.events import log_join, set_stage
-from server.services.games import BlockPlan, block_seed, optimum
+from server.services.games import block_seed, optimum
 
 STAGES = ("consent", "instructions", "training", "play", "survey", "questionnaire", "complete")
 """The stages in the order a participant passes them (``declined`` ends the flow early)."""
@@ -123,22 +123,33 @@ def start_block(session: Session, ctx: ParticipantContext, index: int) -> steps.
     )
     session.add(block)
     set_stage(session, participant, "training" if plan.kind == "training" else "play", new_block=True)
-    return steps.open_step(
-        session,
-        participant,
-        plan,
-        block.robot_seed,
-        [],
-        seq=seq,
-        round_index=0,
-        step_index=0,
-        state=plan.game.initial_state,
+    opened = steps.decide(
+        plan, block.robot_seed, [], seq=seq, round_index=0, step_index=0, state=plan.game.initial_state
     )
+    steps.store_opened(session, participant.id, plan, opened)
+    return opened.step
 
 
 def _block(session: Session, participant_id: int, index: int) -> Block:
     query = select(Block).where(Block.participant_id == participant_id, Block.block_index == index)
     return session.execute(query).scalar_one()
+
+
+@dataclass(frozen=True)
+class Move:
+    """What submitting the open step changes, computed from what is stored before anything is written.
+
+    Attributes:
+        done: the open step, completed with the human's action and its outcome.
+        response_time_ms: as the browser measured it.
+        rows: the block's steps up to and including ``done``.
+        opened: the block's next step with the robot's decision; ``None`` when the block ends.
+    """
+
+    done: steps.Played
+    response_time_ms: float | None
+    rows: list[steps.Played]
+    opened: steps.Opened | None
 
 
 @dataclass(frozen=True)
@@ -149,28 +160,67 @@ class Submitted:
     block_rows: list[steps.Played] | None
 
 
-def submit_step(
+def decide_move(
     session: Session, ctx: ParticipantContext, seq: int, action: int, response_time_ms: float | None
-) -> Submitted:
-    """Store the human's action for step ``seq`` and open what comes next.
+) -> Move | None:
+    """The move that submitting ``action`` for step ``seq`` makes; ``None`` unless ``seq`` is the open step.
 
-    A repeat of a stored step with the same action returns the stored row; a different action,
-    or a step that is not the open one, is a ``ConflictError``. Everything is read before
-    anything is written (one flush at commit): the block's rows, then the robot's seed.
+    Only reads: it may run in a read-only transaction, with ``store_move`` in a later write one.
     """
     participant = ctx.participant
     rows = steps.block_steps(session, participant.id, participant.block_index)
     playing = participant.stage in ("training", "play")
     if not (playing and rows and rows[-1].seq == seq and rows[-1].human_action is None):
-        return Submitted(_stored_step(session, participant, seq, action), None)
+        return None
     plan = ctx.plans[participant.block_index]
+    done = steps.outcome(plan, participant.seed, rows[-1], action)
+    rows = [*rows[:-1], done]
+    where = steps.next_in_block(plan, done)
+    if where is None:
+        return Move(done, response_time_ms, rows, None)
     seed = steps.robot_seed(session, participant.id, plan.index)
-    row = steps.complete_step(session, participant, plan, rows[-1], action, response_time_ms)
-    rows[-1] = row
-    opened = _advance(session, ctx, plan, seed, rows)
-    if opened is None:
-        return Submitted(row, None)
-    return Submitted(row, [*rows, opened] if opened.block_index == plan.index else [opened])
+    round_index, step_index, state = where
+    opened = steps.decide(
+        plan, seed, rows, seq=seq + 1, round_index=round_index, step_index=step_index, state=state
+    )
+    return Move(done, response_time_ms, rows, opened)
+
+
+def store_move(session: Session, ctx: ParticipantContext, move: Move) -> Submitted | None:
+    """Write ``move``; ``None`` (nothing written) if its step was completed since it was decided.
+
+    A step decided from what was stored stays right as long as the step is still open: the
+    block's completed steps never change, and nothing else moves a participant on while a step
+    is open.
+    """
+    participant = ctx.participant
+    plan = ctx.plans[move.done.block_index]
+    if not steps.store_outcome(session, participant.id, plan, move.done, move.response_time_ms):
+        return None
+    if move.opened is not None:
+        steps.store_opened(session, participant.id, plan, move.opened)
+        return Submitted(move.done, [*move.rows, move.opened.step])
+    _block(session, participant.id, plan.index).finished_at = utc_now()
+    if plan.kind == "training":
+        opened = start_block(session, ctx, plan.index + 1)
+        return Submitted(move.done, None if opened is None else [opened])
+    set_stage(session, participant, "survey")
+    return Submitted(move.done, None)
+
+
+def submit_step(
+    session: Session, ctx: ParticipantContext, seq: int, action: int, response_time_ms: float | None
+) -> Submitted:
+    """Store the human's action for step ``seq`` and open what comes next, in one write transaction.
+
+    A repeat of a stored step with the same action returns the stored row; a different action,
+    or a step that is not the open one, is a ``ConflictError``.
+    """
+    move = decide_move(session, ctx, seq, action, response_time_ms)
+    stored = None if move is None else store_move(session, ctx, move)
+    if stored is None:
+        return Submitted(_stored_step(session, ctx.participant, seq, action), None)
+    return stored
 
 
 def _stored_step(session: Session, participant: Participant, seq: int, action: int) -> steps.Played:
@@ -184,43 +234,3 @@ def _stored_step(session: Session, participant: Participant, seq: int, action: i
     if row.human_action != action:
         raise ConflictError(f"step {seq} was already stored with a different action")
     return row
-
-
-def _advance(
-    session: Session, ctx: ParticipantContext, plan: BlockPlan, seed: int, rows: list[steps.Played]
-) -> steps.Played | None:
-    """After the last of ``rows`` was completed: the next step, round, block or stage (the opened step)."""
-    participant = ctx.participant
-    row = rows[-1]
-    over, cleared = steps.round_over(plan, row)
-    if not over:
-        assert row.state_after is not None
-        return steps.open_step(
-            session,
-            participant,
-            plan,
-            seed,
-            rows,
-            seq=row.seq + 1,
-            round_index=row.round_index,
-            step_index=row.step_index + 1,
-            state=row.state_after,
-        )
-    more_rounds = not cleared if plan.rounds is None else row.round_index + 1 < plan.rounds
-    if more_rounds:
-        return steps.open_step(
-            session,
-            participant,
-            plan,
-            seed,
-            rows,
-            seq=row.seq + 1,
-            round_index=row.round_index + 1,
-            step_index=0,
-            state=plan.game.initial_state,
-        )
-    _block(session, participant.id, plan.index).finished_at = utc_now()
-    if plan.kind == "training":
-        return start_block(session, ctx, plan.index + 1)
-    set_stage(session, participant, "survey")
-    return None

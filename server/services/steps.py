@@ -21,11 +21,11 @@ from sqlalchemy import bindparam, func, insert, select, update
 from sqlalchemy.orm import Session
 
 from server.db.base import utc_now
-from server.db.models import Block, Participant, StepRecord
-from server.services.errors import ConflictError, InvalidInputError
+from server.db.models import Block, StepRecord
+from server.services.errors import InvalidInputError
 from server.services.games import BlockPlan, robot_for
 from study.game import FloatArray
-from study.robots.base import Step
+from study.robots.base import Decision, Step
 
 
 @dataclass(frozen=True)
@@ -40,11 +40,9 @@ class Played:
     round_index: int
     step_index: int
     state_before: int
-    counts_before: list[int]
     robot_action: int
     human_action: int | None = None
     state_after: int | None = None
-    counts_after: list[int] | None = None
     reward_task: float | None = None
     reward_robot: float | None = None
     reward_human: float | None = None
@@ -56,7 +54,6 @@ _PLAYED = [_STEPS.c[field.name] for field in dataclasses.fields(Played)]
 _OUTCOME = (
     "human_action",
     "state_after",
-    "counts_after",
     "reward_task",
     "reward_robot",
     "reward_human",
@@ -111,9 +108,8 @@ def step_at(session: Session, participant_id: int, seq: int) -> Played | None:
 
 def robot_seed(session: Session, participant_id: int, block_index: int) -> int:
     """The seed stored for the block's robot."""
-    return int(
-        session.execute(_ROBOT_SEED, {"participant": participant_id, "block": block_index}).scalar_one()
-    )
+    seed = session.connection().execute(_ROBOT_SEED, {"participant": participant_id, "block": block_index})
+    return int(seed.scalar_one())
 
 
 def latest_step(session: Session, participant_id: int) -> StepRecord | None:
@@ -150,9 +146,15 @@ def robot_state(robot: Any, completed: list[Played], round_index: int) -> Any:
     return state
 
 
-def open_step(
-    session: Session,
-    participant: Participant,
+@dataclass(frozen=True)
+class Opened:
+    """A step about to be opened: the step and the robot's decision, with what it was based on."""
+
+    step: Played
+    decision: Decision
+
+
+def decide(
     plan: BlockPlan,
     seed: int,
     completed: list[Played],
@@ -161,21 +163,26 @@ def open_step(
     round_index: int,
     step_index: int,
     state: int,
-) -> Played:
-    """Decide the robot's action in ``state`` from the block's ``completed`` steps; store the step.
+) -> Opened:
+    """The robot's action in ``state`` from the block's ``completed`` steps (nothing is stored).
 
     ``seed`` is the block's stored robot seed and ``seq`` the participant's next sequence number.
     """
     robot = robot_for(plan, seed)
     decision = robot.decide(robot_state(robot, completed, round_index), state)
-    row = Played(
-        seq, plan.index, round_index, step_index, state, counts_of(plan, state), int(decision.action)
-    )
+    step = Played(seq, plan.index, round_index, step_index, state, int(decision.action))
+    return Opened(step, decision)
+
+
+def store_opened(session: Session, participant_id: int, plan: BlockPlan, opened: Opened) -> None:
+    """Insert the opened step with the objects left and the robot's scores and beliefs."""
+    decision = opened.decision
     session.connection().execute(
         _OPEN,
         {
-            "participant_id": participant.id,
-            **dataclasses.asdict(row),
+            "participant_id": participant_id,
+            **dataclasses.asdict(opened.step),
+            "counts_before": counts_of(plan, opened.step.state_before),
             "robot_scores": _floats(decision.scores) or [],
             "belief": _floats(decision.belief),
             "predicted_human": _floats(decision.predicted_human),
@@ -184,18 +191,10 @@ def open_step(
             "opened_at": utc_now(),
         },
     )
-    return row
 
 
-def complete_step(
-    session: Session,
-    participant: Participant,
-    plan: BlockPlan,
-    row: Played,
-    action: int,
-    response_time_ms: float | None,
-) -> Played:
-    """Store the human's ``action`` in the open ``row``: the next state and every reward component.
+def outcome(plan: BlockPlan, participant_seed: int, row: Played, action: int) -> Played:
+    """The open ``row`` completed by the human's ``action``: the next state and every reward component.
 
     The next state is drawn from ``T`` with a generator seeded by the participant's seed and the
     step's sequence number, so any worker computes the same outcome.
@@ -204,29 +203,50 @@ def complete_step(
     s, a_r = row.state_before, row.robot_action
     if not (0 <= action < game.n_human_actions and game.available_human[s, action]):
         raise InvalidInputError(f"action {action} is not available in this state")
-    rng = np.random.default_rng([participant.seed, row.seq])
+    rng = np.random.default_rng([participant_seed, row.seq])
     s_next = int(rng.choice(game.n_states, p=game.T[s, a_r, action]))
     task = float(game.R_task[s, a_r, action, s_next])
     robot = float(game.R_robot[s, a_r, action, s_next])
     human = float(game.R_human[plan.theta, s, a_r, action, s_next])
-    done = dataclasses.replace(
+    return dataclasses.replace(
         row,
         human_action=action,
         state_after=s_next,
-        counts_after=counts_of(plan, s_next),
         reward_task=task,
         reward_robot=robot,
         reward_human=human,
         reward_team=game.combine(task, robot, human),
     )
-    outcome = {name: getattr(done, name) for name in _OUTCOME}
-    where = {"where_participant": participant.id, "where_seq": row.seq}
+
+
+def store_outcome(
+    session: Session, participant_id: int, plan: BlockPlan, done: Played, response_time_ms: float | None
+) -> bool:
+    """Complete the stored step ``done.seq`` with ``done``; ``False`` if it is no longer open."""
+    assert done.state_after is not None
+    values = {name: getattr(done, name) for name in _OUTCOME}
     stored = session.connection().execute(
-        _COMPLETE, {**where, **outcome, "submitted_at": utc_now(), "response_time_ms": response_time_ms}
+        _COMPLETE,
+        {
+            "where_participant": participant_id,
+            "where_seq": done.seq,
+            **values,
+            "counts_after": counts_of(plan, done.state_after),
+            "submitted_at": utc_now(),
+            "response_time_ms": response_time_ms,
+        },
     )
-    if stored.rowcount != 1:
-        raise ConflictError(f"step {row.seq} is no longer open")
-    return done
+    return bool(stored.rowcount == 1)
+
+
+def next_in_block(plan: BlockPlan, done: Played) -> tuple[int, int, int] | None:
+    """Where the block goes on after the completed ``done``: (round, step, state); ``None`` at its end."""
+    over, cleared = round_over(plan, done)
+    if not over:
+        assert done.state_after is not None
+        return done.round_index, done.step_index + 1, done.state_after
+    more_rounds = not cleared if plan.rounds is None else done.round_index + 1 < plan.rounds
+    return (done.round_index + 1, 0, plan.game.initial_state) if more_rounds else None
 
 
 def round_over(plan: BlockPlan, row: Played | StepRecord) -> tuple[bool, bool]:

@@ -28,7 +28,7 @@ from study.domains.decluttering import get_preset
 
 def step_result(plan: BlockPlan, row: steps.Played) -> StepResultView:
     """A completed step as the participant sees it."""
-    assert row.human_action is not None and row.counts_after is not None
+    assert row.human_action is not None and row.state_after is not None
     over, cleared = steps.round_over(plan, row)
     rewards = RewardsView(
         task=row.reward_task or 0.0,
@@ -41,8 +41,8 @@ def step_result(plan: BlockPlan, row: steps.Played) -> StepResultView:
         block=row.block_index,
         round=row.round_index,
         step=row.step_index,
-        counts_before=list(row.counts_before),
-        counts_after=list(row.counts_after),
+        counts_before=steps.counts_of(plan, row.state_before),
+        counts_after=steps.counts_of(plan, row.state_after),
         robot_action=row.robot_action,
         human_action=row.human_action,
         rewards=rewards,
@@ -66,6 +66,7 @@ def _task(session: Session, ctx: ParticipantContext, rows: list[steps.Played] | 
     )
     game = plan.game
     start = steps.counts_of(plan, game.initial_state)
+    remaining = steps.counts_of(plan, current.state_before)
     types = [
         ObjectTypeView(
             index=k,
@@ -76,7 +77,7 @@ def _task(session: Session, ctx: ParticipantContext, rows: list[steps.Played] | 
             your_reward=float(values[0][k]),
             robot_reward=float(values[1][k]),
             start=start[k],
-            remaining=current.counts_before[k],
+            remaining=remaining[k],
         )
         for k, spec in enumerate(definition.task.object_types)
     ]

@@ -1,7 +1,8 @@
 """The participant API: join, read the current stage, and one POST per thing a participant does.
 
-Every handler is a plain ``def`` (run in a worker thread; the robot's planning is CPU-bound)
-and every POST answers with what the page needs next.
+Every handler's work runs in a worker thread (the robot's planning is CPU-bound), one
+participant request at a time per process (``Turns``), and every POST answers with what the
+page needs next.
 """
 
 from __future__ import annotations
@@ -10,8 +11,9 @@ from typing import Annotated
 
 from fastapi import APIRouter, Path
 from pydantic import BaseModel, ConfigDict
+from sqlalchemy.orm import Session
 
-from server.api.deps import CurrentStudy, Db, Token, reading, writing
+from server.api.deps import CurrentStudy, Db, Token, Turns, reading, writing
 from server.api.errors import responses
 from server.schemas import (
     ConsentIn,
@@ -24,6 +26,7 @@ from server.schemas import (
     SurveyIn,
 )
 from server.services import answers, events, flow, views
+from server.services.context import ParticipantContext, touch
 
 router = APIRouter(prefix="/api/participants", tags=["participants"])
 
@@ -33,59 +36,106 @@ WRITE_ERRORS = responses(400, 404, 409, 413, 422, 503)
 
 
 @router.post("", status_code=201, response_model=JoinedView, responses=responses(413, 422, 503))
-def join(request: JoinIn, study: CurrentStudy, db: Db) -> JoinedView:
+async def join(request: JoinIn, study: CurrentStudy, db: Db, turns: Turns) -> JoinedView:
     """Join the study; the answer carries the participant's token (their only key)."""
-    with db.write() as session:
-        token, ctx = flow.join(session, study, request)
-        return JoinedView(token=token, url=f"/p/{token}", view=views.participant_view(session, ctx))
+
+    def work() -> JoinedView:
+        with db.write() as session:
+            token, ctx = flow.join(session, study, request)
+            return JoinedView(token=token, url=f"/p/{token}", view=views.participant_view(session, ctx))
+
+    return await turns.run(work)
 
 
 @router.get("/{token}", response_model=ParticipantView, responses=responses(404, 422, 503))
-def read(token: Token, db: Db) -> ParticipantView:
+async def read(token: Token, db: Db, turns: Turns) -> ParticipantView:
     """Everything the page needs to render the participant's current stage (a reload resumes here)."""
-    with reading(db, token) as (session, ctx):
-        return views.participant_view(session, ctx)
+
+    def work() -> ParticipantView:
+        with reading(db, token) as (session, ctx):
+            return views.participant_view(session, ctx)
+
+    return await turns.run(work)
 
 
 @router.post("/{token}/consent", response_model=ParticipantView, responses=WRITE_ERRORS)
-def consent(token: Token, request: ConsentIn, db: Db) -> ParticipantView:
+async def consent(token: Token, request: ConsentIn, db: Db, turns: Turns) -> ParticipantView:
     """Give (or refuse) consent."""
-    with writing(db, token) as (session, ctx):
-        flow.consent(session, ctx, request.consent)
-        return views.participant_view(session, ctx)
+
+    def work() -> ParticipantView:
+        with writing(db, token) as (session, ctx):
+            flow.consent(session, ctx, request.consent)
+            return views.participant_view(session, ctx)
+
+    return await turns.run(work)
 
 
 @router.post("/{token}/instructions", response_model=ParticipantView, responses=WRITE_ERRORS)
-def instructions(token: Token, db: Db) -> ParticipantView:
+async def instructions(token: Token, db: Db, turns: Turns) -> ParticipantView:
     """Confirm the instructions were read; the first training task opens."""
-    with writing(db, token) as (session, ctx):
-        flow.finish_instructions(session, ctx)
-        return views.participant_view(session, ctx)
+
+    def work() -> ParticipantView:
+        with writing(db, token) as (session, ctx):
+            flow.finish_instructions(session, ctx)
+            return views.participant_view(session, ctx)
+
+    return await turns.run(work)
 
 
 @router.post("/{token}/steps/{seq}", response_model=StepOutcome, responses=WRITE_ERRORS)
-def step(token: Token, seq: Seq, request: StepIn, db: Db) -> StepOutcome:
-    """Submit the human's action for the open step ``seq``; a retry with the same action is safe."""
-    with writing(db, token) as (session, ctx):
-        stored = flow.submit_step(session, ctx, seq, request.action, request.response_time_ms)
-        result = views.step_result(ctx.plans[stored.row.block_index], stored.row)
-        return StepOutcome(result=result, view=views.participant_view(session, ctx, stored.block_rows))
+async def step(token: Token, seq: Seq, request: StepIn, db: Db, turns: Turns) -> StepOutcome:
+    """Submit the human's action for the open step ``seq``; a retry with the same action is safe.
+
+    The move (the outcome and the robot's next decision) is decided in a read-only transaction and
+    stored in a short write one, so writers queue only for the writes. A move that ends a block, a
+    retry, or one that lost a race with another tab is done wholly in one write transaction.
+    """
+
+    def work() -> StepOutcome:
+        action, response_time_ms = request.action, request.response_time_ms
+        with reading(db, token) as (session, ctx):
+            move = flow.decide_move(session, ctx, seq, action, response_time_ms)
+            if move is not None and move.opened is not None:
+                answer = _outcome(session, ctx, flow.Submitted(move.done, [*move.rows, move.opened.step]))
+        if move is not None and move.opened is not None:
+            with db.write() as session:
+                touch(session, ctx.participant.id)
+                stored = flow.store_move(session, ctx, move)
+            if stored is not None:
+                return answer
+        with writing(db, token) as (session, ctx):
+            return _outcome(session, ctx, flow.submit_step(session, ctx, seq, action, response_time_ms))
+
+    return await turns.run(work)
+
+
+def _outcome(session: Session, ctx: ParticipantContext, stored: flow.Submitted) -> StepOutcome:
+    result = views.step_result(ctx.plans[stored.row.block_index], stored.row)
+    return StepOutcome(result=result, view=views.participant_view(session, ctx, stored.block_rows))
 
 
 @router.post("/{token}/surveys/{block}", response_model=ParticipantView, responses=WRITE_ERRORS)
-def survey(token: Token, block: BlockIndex, request: SurveyIn, db: Db) -> ParticipantView:
+async def survey(token: Token, block: BlockIndex, request: SurveyIn, db: Db, turns: Turns) -> ParticipantView:
     """Answer the Likert items about the partner of ``block``; the next partner starts."""
-    with writing(db, token) as (session, ctx):
-        answers.submit_survey(session, ctx, block, request.answers)
-        return views.participant_view(session, ctx)
+
+    def work() -> ParticipantView:
+        with writing(db, token) as (session, ctx):
+            answers.submit_survey(session, ctx, block, request.answers)
+            return views.participant_view(session, ctx)
+
+    return await turns.run(work)
 
 
 @router.post("/{token}/questionnaire", response_model=ParticipantView, responses=WRITE_ERRORS)
-def questionnaire(token: Token, request: QuestionnaireIn, db: Db) -> ParticipantView:
+async def questionnaire(token: Token, request: QuestionnaireIn, db: Db, turns: Turns) -> ParticipantView:
     """Answer the final questionnaire; the answer shows the completion code once all is stored."""
-    with writing(db, token) as (session, ctx):
-        answers.submit_questionnaire(session, ctx, request.answers)
-        return views.participant_view(session, ctx)
+
+    def work() -> ParticipantView:
+        with writing(db, token) as (session, ctx):
+            answers.submit_questionnaire(session, ctx, request.answers)
+            return views.participant_view(session, ctx)
+
+    return await turns.run(work)
 
 
 class EventIn(BaseModel):
@@ -103,7 +153,11 @@ class EventStored(BaseModel):
 
 
 @router.post("/{token}/events", status_code=202, response_model=EventStored, responses=WRITE_ERRORS)
-def event(token: Token, request: EventIn, db: Db) -> EventStored:
+async def event(token: Token, request: EventIn, db: Db, turns: Turns) -> EventStored:
     """Log a page load, reload, the page hidden or shown, or focus lost or regained."""
-    with writing(db, token) as (session, ctx):
-        return EventStored(stored=events.log_browser_event(session, ctx.participant, request.kind))
+
+    def work() -> EventStored:
+        with writing(db, token) as (session, ctx):
+            return EventStored(stored=events.log_browser_event(session, ctx.participant, request.kind))
+
+    return await turns.run(work)
