@@ -33,9 +33,9 @@ class ParticipantTurns:
     Their work is Python from end to end (the robot's planning, building the view), so threads
     of one process only take turns at the interpreter lock; with many at once, a writer holding
     SQLite's write gate kept waiting for that lock, and all writers with it. Measured with 60
-    bot sessions, 20 at once: 181 requests/s with FastAPI's 40 threads in 2 workers, 232 with
-    one thread each in 4. Run more workers than cores (``icpl serve --workers``). Other routes
-    (the health check, the experimenter's) keep FastAPI's own pool.
+    bot sessions, 20 at once, on two cores: 181 requests/s with FastAPI's 40 threads in 2
+    workers; 258 with one turn in 2 workers, 276 in 4. Other routes (the health check, the
+    experimenter's) keep FastAPI's own pool.
     """
 
     def __init__(self) -> None:
