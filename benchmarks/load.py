@@ -6,7 +6,10 @@ by ``ICPL_TEST_POSTGRES_URL`` (``.ci/run`` starts one; see docs/scaling.md). The
 
 - ``--participants`` bots (``server.bots``, the same client the tests use, a robot decision in
   every step) play whole sessions, ``--concurrency`` at once; every answered request is timed
-  through the bots' observer hook;
+  through the bots' observer hook. Bots send each request the moment the last is answered (the
+  throughput a closed loop of bots reaches) or, with ``--paced``, wait before each step the
+  response time they report (0.4 to 2.5 s, a person's pace: the latencies people would see).
+  All join at the start, or evenly over ``--ramp`` seconds (participants arriving);
 - in the same run a probe thread times the trivial endpoint ``GET /api/health`` every
   ``--probe-interval`` seconds. The load generator shares the machine's cores with the server, so
   only figures of one run are compared: the ratio of the step p99 to the probe's p99;
@@ -14,9 +17,9 @@ by ``ICPL_TEST_POSTGRES_URL`` (``.ci/run`` starts one; see docs/scaling.md). The
 - afterwards every stored step is checked against the bots' own count (zero lost steps) and, with
   ``--verify``, step for step against an uninterrupted replay (``tests/server/checks.py``).
 
-Writes ``benchmarks/results/load-<backend>-<study>.md`` (the command, the machine, the figures).
+Writes ``benchmarks/results/load-<backend>-<study>[-paced].md`` (the command, the machine, the figures).
 
-Run: ``.venv/bin/python benchmarks/load.py [--postgres] [--participants 200] [--concurrency 200]``
+Run: ``.venv/bin/python benchmarks/load.py [--postgres] [--paced] [--participants 200] [--concurrency 200]``
 """
 
 from __future__ import annotations
@@ -40,7 +43,7 @@ from sqlalchemy import func, select
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from server.bots.client import BotError  # noqa: E402
+from server.bots.client import BotError, Observer  # noqa: E402
 from server.bots.player import BotConfig, BotResult  # noqa: E402
 from server.bots.runner import play_one  # noqa: E402
 from server.db.models import Participant, StepRecord  # noqa: E402
@@ -78,6 +81,12 @@ def _probe(url: str, interval: float, stop: threading.Event, deadline: float, ou
             stop.wait(interval)
 
 
+def _arrive(delay: float, url: str, config: BotConfig, index: int, observer: Observer) -> BotResult:
+    """Bot ``index`` joining ``delay`` seconds after the start (participants arriving over the ramp)."""
+    time.sleep(delay)
+    return play_one(url, config, index, observer)
+
+
 def _percentiles(values: list[float]) -> tuple[float, float, float]:
     if not values:
         return (float("nan"),) * 3
@@ -101,7 +110,7 @@ def run(args: argparse.Namespace, folder: Path) -> str:
     backend = "postgresql" if args.postgres else "sqlite"
     with fresh_database(folder, backend) as url:
         server = LiveServer(url, args.study, workers=args.workers).start()
-        config = BotConfig(seed=args.seed, run="load", patience=min(60.0, args.seconds))
+        config = BotConfig(seed=args.seed, run="load", patience=min(60.0, args.seconds), paced=args.paced)
         recorder = Recorder()
         probes: list[float] = []
         stop = threading.Event()
@@ -116,7 +125,9 @@ def run(args: argparse.Namespace, folder: Path) -> str:
             probe.start()
             with ThreadPoolExecutor(max_workers=args.concurrency) as pool:
                 futures = [
-                    pool.submit(play_one, server.url, config, i, recorder.observe)
+                    pool.submit(
+                        _arrive, args.ramp * i / args.participants, server.url, config, i, recorder.observe
+                    )
                     for i in range(args.participants)
                 ]
                 _, pending = wait(futures, timeout=max(0.0, deadline - time.monotonic()))
@@ -148,8 +159,9 @@ def run(args: argparse.Namespace, folder: Path) -> str:
     command = " ".join(
         shlex.quote(part) for part in [".venv/bin/python", "benchmarks/load.py", *sys.argv[1:]]
     )
+    pace = "each waits its reported response time (0.4-2.5 s) before a step" if args.paced else "no pauses"
     lines = [
-        f"# Load run: {backend}, {args.study.name}",
+        f"# Load run: {backend}, {args.study.name}{', paced' if args.paced else ''}",
         "",
         f"Command: `{command}`",
         "",
@@ -157,8 +169,9 @@ def run(args: argparse.Namespace, folder: Path) -> str:
         f"load average before the run {load_before}; the bots and the server share the cores.",
         f"Server: {args.workers} uvicorn workers on 127.0.0.1, {backend}; "
         f"{args.participants} bot participants, {args.concurrency} at once "
-        f"(human model {config.human}, β = {config.beta}), probe every "
-        f"{args.probe_interval * 1000:.0f} ms; bounded at {args.seconds:.0f} s.",
+        f"(human model {config.human}, β = {config.beta}; {pace}), probe every "
+        f"{args.probe_interval * 1000:.0f} ms; bounded at {args.seconds:.0f} s; "
+        f"{f'joining evenly over {args.ramp:.0f} s' if args.ramp else 'all joining at the start'}.",
         "",
         "| Figure | Value |",
         "|---|---|",
@@ -206,15 +219,31 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--verify", action="store_true", help="replay every session step for step afterwards")
     parser.add_argument(
+        "--paced", action="store_true", help="bots wait their reported response time before each step"
+    )
+    parser.add_argument(
+        "--ramp",
+        type=float,
+        default=0.0,
+        help="bots join evenly over this many seconds (default: all at once)",
+    )
+    parser.add_argument(
         "--out", type=Path, help="result file (default benchmarks/results/load-<backend>-<study>.md)"
     )
     args = parser.parse_args()
     if args.postgres and postgres_url() is None:
         print("load.py: --postgres needs ICPL_TEST_POSTGRES_URL (a server on 127.0.0.1)", file=sys.stderr)
         return 2
-    if not 1 <= args.participants <= 2000 or not 1 <= args.concurrency <= 500 or not 0 < args.seconds <= 3600:
+    if (
+        not 1 <= args.participants <= 2000
+        or not 1 <= args.concurrency <= 500
+        or not 0 < args.seconds <= 3600
+        or not 0 <= args.ramp < args.seconds
+    ):
         print(
-            "load.py: --participants 1..2000, --concurrency 1..500, --seconds in (0, 3600]", file=sys.stderr
+            "load.py: --participants 1..2000, --concurrency 1..500, --seconds in (0, 3600], "
+            "--ramp in [0, seconds)",
+            file=sys.stderr,
         )
         return 2
     folder = Path(os.environ.get("TMPDIR", "/tmp")) / f"icpl-load-{os.getpid()}"
@@ -223,7 +252,10 @@ def main() -> int:
         report = run(args, folder)
     finally:
         shutil.rmtree(folder, ignore_errors=True)
-    out = args.out or RESULTS / f"load-{'postgresql' if args.postgres else 'sqlite'}-{args.study.stem}.md"
+    pace = "-paced" if args.paced else ""
+    out = (
+        args.out or RESULTS / f"load-{'postgresql' if args.postgres else 'sqlite'}-{args.study.stem}{pace}.md"
+    )
     out.write_text(report)
     print(report)
     print(f"written to {out}")

@@ -32,13 +32,15 @@ from study.robots.registry import make_human
 
 @dataclass(frozen=True)
 class BotConfig:
-    """How bots play: the human model, its rationality ``β``, the seed and the run's label."""
+    """How bots play: the human model, its rationality ``β``, the seed, the run's label and pace."""
 
     human: str = "optimistic"
     beta: float = float("inf")
     seed: int = 0
     run: str = "bots"
     patience: float = 60.0
+    paced: bool = False
+    """Wait the response time a bot reports (0.4 to 2.5 s) before each step, as a person takes."""
 
 
 @dataclass(frozen=True)
@@ -125,6 +127,8 @@ class Bot:
         policy = block.human.policy(block.state, s)
         action = int(rng.choice(block.game.n_human_actions, p=policy))
         body = {"action": action, "response_time_ms": float(rng.uniform(400, 2500))}
+        if self.config.paced:
+            time.sleep(body["response_time_ms"] / 1000)
         outcome = self.client.post(f"/api/participants/{token}/steps/{seq}", body)
         result = outcome["result"]
         if result["human_action"] != action or result["seq"] != seq:

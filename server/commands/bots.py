@@ -25,6 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--beta", type=float, default=float("inf"), help="rationality β (default inf)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the bots' choices (default 0)")
     parser.add_argument("--patience", type=float, default=60.0, help="seconds a request may keep failing")
+    parser.add_argument(
+        "--paced", action="store_true", help="wait the reported response time (0.4-2.5 s) before each step"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -38,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    config = BotConfig(args.human, args.beta, args.seed, secrets.token_hex(4), args.patience)
+    config = BotConfig(args.human, args.beta, args.seed, secrets.token_hex(4), args.patience, args.paced)
     started = time.monotonic()
     try:
         results = run_bots(args.url, args.participants, args.concurrency, config)
