@@ -71,10 +71,12 @@ class WriteGate:
     SQLite admits one writer and makes the others poll with growing sleeps (up to 100 ms), so a
     process whose own writers hand the lock on to each other starves the other processes
     (seconds of tail latency under load). Here a process's writers queue on a thread lock, and
-    the one at its head takes an exclusive ``flock`` on ``<database>.write-lock``, which the
-    kernel hands on when it is released (or when its process dies). SQLite's own lock is then
-    always free for the writer holding the gate; other programs writing the file still wait on
-    it through the busy timeout.
+    the one at its head asks every millisecond for an exclusive ``flock`` on
+    ``<database>.write-lock`` (released when its holder ends, or dies), so the gate passes to
+    another process within a millisecond of its release. There is no first-come order between
+    processes. SQLite's own lock is then always free for the writer holding the gate; other
+    programs writing the file still wait on it through the busy timeout. The lock file is opened
+    read-only (``flock`` needs no more), so a file created by another user still works.
     """
 
     def __init__(self, path: Path | None, timeout_s: float) -> None:
@@ -86,7 +88,7 @@ class WriteGate:
     def _file(self) -> int:
         assert self._path is not None
         if self._fd is None:
-            self._fd = os.open(self._path, os.O_RDWR | os.O_CREAT, 0o600)
+            self._fd = os.open(self._path, os.O_RDONLY | os.O_CREAT, 0o644)
         return self._fd
 
     @contextmanager

@@ -68,7 +68,7 @@ _BY_TOKEN_TO_WRITE = _BY_TOKEN.with_for_update()
 _PARTICIPANTS = Participant.metadata.tables[Participant.__tablename__]
 _TOUCH = (
     update(_PARTICIPANTS)
-    .where(_PARTICIPANTS.c.id == bindparam("participant"))
+    .where(_PARTICIPANTS.c.id == bindparam("participant"), _PARTICIPANTS.c.token_hash == bindparam("hash"))
     .values(active_at=bindparam("now"))
 )
 
@@ -85,6 +85,10 @@ def load_participant(session: Session, token: str, *, for_update: bool) -> Parti
     return ParticipantContext(participant, study, plans_for(participant, study))
 
 
-def touch(session: Session, participant_id: int) -> None:
-    """Record that the participant was active just now (what loading them ``for_update`` does)."""
-    session.connection().execute(_TOUCH, {"participant": participant_id, "now": utc_now()})
+def touch(session: Session, participant_id: int, token: str) -> bool:
+    """Record that the participant was active just now, if ``token`` is still theirs (a rejoin changes it).
+
+    What loading them ``for_update`` does, for a write that follows a read-only transaction.
+    """
+    values = {"participant": participant_id, "hash": token_hash(token), "now": utc_now()}
+    return bool(session.connection().execute(_TOUCH, values).rowcount == 1)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from sqlalchemy import select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, object_session
 
 from server.db.base import utc_now
 from server.db.models import Block, Participant
@@ -191,9 +191,11 @@ def store_move(session: Session, ctx: ParticipantContext, move: Move) -> Submitt
 
     A step decided from what was stored stays right as long as the step is still open: the
     block's completed steps never change, and nothing else moves a participant on while a step
-    is open.
+    is open. A move that ends a block moves the participant on, so it needs ``ctx`` loaded in
+    this write transaction.
     """
     participant = ctx.participant
+    assert move.opened is not None or object_session(participant) is session, "load ctx in this transaction"
     plan = ctx.plans[move.done.block_index]
     if not steps.store_outcome(session, participant.id, plan, move.done, move.response_time_ms):
         return None

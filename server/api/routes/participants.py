@@ -99,8 +99,8 @@ async def step(token: Token, seq: Seq, request: StepIn, db: Db, turns: Turns) ->
                 answer = _outcome(session, ctx, flow.Submitted(move.done, [*move.rows, move.opened.step]))
         if move is not None and move.opened is not None:
             with db.write() as session:
-                touch(session, ctx.participant.id)
-                stored = flow.store_move(session, ctx, move)
+                current = touch(session, ctx.participant.id, token)  # False once a rejoin changed it
+                stored = flow.store_move(session, ctx, move) if current else None
             if stored is not None:
                 return answer
         with writing(db, token) as (session, ctx):

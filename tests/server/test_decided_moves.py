@@ -1,0 +1,71 @@
+"""A step decided in a read-only transaction is stored only while the step is still open.
+
+The route decides a move from a snapshot (``flow.decide_move``) and stores it in a later write
+transaction (``flow.store_move``). Here two decisions race for one step, and a rejoin changes
+the token between deciding and storing: what is stored is what one sequential run would store.
+"""
+
+from pathlib import Path
+
+from server.api.deps import reading, writing
+from server.db.engine import Database
+from server.definition.loader import load_study
+from server.schemas import JoinIn
+from server.services import flow, steps
+from server.services.context import touch
+from tests.server.helpers import database, write_study
+
+
+def _training(db: Database, folder: Path) -> tuple[str, list[int]]:
+    study = load_study(write_study(folder))
+    with db.write() as session:
+        token, _ = flow.join(session, study, JoinIn(bot=True, prolific_pid="racer", study_id="s"))
+    with writing(db, token) as (session, ctx):
+        flow.consent(session, ctx, True)
+    with writing(db, token) as (session, ctx):
+        flow.finish_instructions(session, ctx)
+    with reading(db, token) as (session, ctx):
+        plan = ctx.plans[ctx.participant.block_index]
+        state = steps.block_steps(session, ctx.participant.id, plan.index)[-1].state_before
+        legal = [a for a in range(plan.game.n_human_actions) if plan.game.available_human[state, a]]
+    return token, legal
+
+
+def test_of_two_moves_decided_for_one_step_only_the_first_stored_is_kept(tmp_path, database_url):
+    with database(database_url) as db:
+        token, legal = _training(db, tmp_path)
+        assert len(legal) >= 2
+        decided = []
+        for action in legal[:2]:
+            with reading(db, token) as (session, ctx):
+                move = flow.decide_move(session, ctx, 0, action, 900.0)
+                assert move is not None and move.opened is not None
+                decided.append((ctx, move))
+        stored = []
+        for ctx, move in decided:
+            with db.write() as session:
+                assert touch(session, ctx.participant.id, token)
+                stored.append(flow.store_move(session, ctx, move))
+        with reading(db, token) as (session, ctx):
+            rows = steps.block_steps(session, ctx.participant.id, ctx.participant.block_index)
+    first = decided[0][1]
+    assert stored[0] is not None and stored[1] is None
+    assert first.opened is not None
+    assert rows == [first.done, first.opened.step]
+
+
+def test_a_move_decided_before_a_rejoin_is_not_stored_under_the_old_token(tmp_path, database_url):
+    with database(database_url) as db:
+        token, legal = _training(db, tmp_path)
+        with reading(db, token) as (session, ctx):
+            move = flow.decide_move(session, ctx, 0, legal[0], 900.0)
+        study = load_study(tmp_path / "study.toml")
+        with db.write() as session:
+            new_token, _ = flow.join(session, study, JoinIn(bot=True, prolific_pid="racer", study_id="s"))
+        with db.write() as session:
+            assert not touch(session, ctx.participant.id, token)
+            assert touch(session, ctx.participant.id, new_token)
+        with reading(db, new_token) as (session, again):
+            rows = steps.block_steps(session, again.participant.id, again.participant.block_index)
+    assert move is not None and new_token != token
+    assert [row.human_action for row in rows] == [None]
