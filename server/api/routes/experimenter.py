@@ -16,7 +16,9 @@ from sqlalchemy.orm import Session
 
 from server.api.deps import CurrentStudy, Db
 from server.api.errors import responses
-from server.export.bundle import ExportOptions, build_bundle
+from server.db.engine import Database
+from server.definition.loader import LoadedStudy
+from server.export.bundle import Bundle, ExportOptions, build_bundle
 from server.export.views import ExclusionIn, Overview, ParticipantRow, SessionDetail
 from server.schemas import ParticipantSummary
 from server.services import dashboard
@@ -92,10 +94,21 @@ def exclusion(public_id: PublicId, request: ExclusionIn, db: Db, study: CurrentS
         return dashboard.session_detail(session, study, public_id, None).participant
 
 
-def _options(include_bots: bool, include_excluded: bool, idle_minutes: float | None) -> ExportOptions:
+async def export_options(
+    include_bots: bool = False, include_excluded: bool = False, idle_minutes: IdleMinutes = None
+) -> ExportOptions:
+    """The export's query parameters (no I/O, so it runs on the event loop)."""
     return ExportOptions(
         include_bots=include_bots, include_excluded=include_excluded, idle_minutes=idle_minutes
     )
+
+
+Options = Annotated[ExportOptions, Depends(export_options)]
+
+
+def _bundle(db: Database, study: LoadedStudy, options: ExportOptions) -> Bundle:
+    with db.read() as session:
+        return build_bundle(session, study, options)
 
 
 @router.get(
@@ -104,18 +117,10 @@ def _options(include_bots: bool, include_excluded: bool, idle_minutes: float | N
     responses={**READ_ERRORS, 200: {"content": {"application/zip": {}}, "description": "The export bundle"}},
     response_class=Response,
 )
-def export_zip(
-    db: Db,
-    study: CurrentStudy,
-    include_bots: bool = False,
-    include_excluded: bool = False,
-    idle_minutes: IdleMinutes = None,
-) -> Response:
+def export_zip(db: Db, study: CurrentStudy, options: Options) -> Response:
     """The whole export bundle as one ZIP file (what ``icpl export`` writes)."""
-    with db.read() as session:
-        bundle = build_bundle(session, study, _options(include_bots, include_excluded, idle_minutes))
     headers = {"Content-Disposition": 'attachment; filename="icpl-export.zip"', "Cache-Control": "no-store"}
-    return Response(bundle.zip(), media_type="application/zip", headers=headers)
+    return Response(_bundle(db, study, options).zip(), media_type="application/zip", headers=headers)
 
 
 @router.get(
@@ -127,19 +132,10 @@ def export_zip(
     },
     response_class=Response,
 )
-def export_json(
-    db: Db,
-    study: CurrentStudy,
-    include_bots: bool = False,
-    include_excluded: bool = False,
-    idle_minutes: IdleMinutes = None,
-) -> Response:
+def export_json(db: Db, study: CurrentStudy, options: Options) -> Response:
     """The JSON form of the export: the manifest, the codebook and every table."""
-    with db.read() as session:
-        bundle = build_bundle(session, study, _options(include_bots, include_excluded, idle_minutes))
-    return Response(
-        bundle.files["export.json"], media_type="application/json", headers={"Cache-Control": "no-store"}
-    )
+    content = _bundle(db, study, options).files["export.json"]
+    return Response(content, media_type="application/json", headers={"Cache-Control": "no-store"})
 
 
 @pages.get("/experimenter", response_class=HTMLResponse, responses=responses(404))
