@@ -28,14 +28,21 @@ def backward_induction(game: ICPLGame, expected_reward: FloatArray, *, gamma: fl
     shape = game.available_joint.shape
     if expected_reward.shape != shape:
         raise ValueError(f"expected_reward must have shape {shape}, got {expected_reward.shape}")
-    H = game.horizon
-    Q = np.empty((H, *shape))
-    V = np.zeros(game.n_states)
+    # Joint actions flattened: each backup is one matrix-vector product and one row maximum.
+    S, H = game.n_states, game.horizon
+    T = game.T.reshape(-1, S)
+    r = expected_reward.reshape(S, -1)
+    blocked = ~game.available_joint.reshape(S, -1)
+    Q = np.empty((H, *r.shape))
+    V = np.zeros(S)
     for t in range(H - 1, -1, -1):
-        Q[t] = expected_reward + gamma * (game.T @ V)
-        Q[t][~game.available_joint] = -np.inf
-        V = Q[t].max(axis=(1, 2))
-    return Q
+        q = Q[t]
+        q[...] = (T @ V).reshape(r.shape)
+        q *= gamma
+        q += r
+        np.copyto(q, -np.inf, where=blocked)
+        V = q.max(axis=1)
+    return Q.reshape(H, *shape)
 
 
 def belief_expected_reward(game: ICPLGame, belief: FloatArray) -> FloatArray:
