@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
@@ -23,11 +23,14 @@ MAX_STUDY_BYTES = 1_000_000
 
 @dataclass(frozen=True)
 class LoadedStudy:
-    """A validated study with the SHA-256 of its exact bytes (stored with every participant)."""
+    """A validated study with the SHA-256 of its exact bytes (stored with every participant).
 
-    definition: StudyDefinition
+    Two are equal (and hash alike) when their hashes are: the bytes fix the definition.
+    """
+
+    definition: StudyDefinition = field(compare=False)
     hash: str
-    source: str
+    source: str = field(compare=False)
 
 
 def _describe(error: ValidationError) -> str:

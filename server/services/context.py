@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass
+from functools import lru_cache
 
 from sqlalchemy import bindparam, select, update
 from sqlalchemy.dialects.postgresql import insert as postgresql_insert
@@ -60,7 +61,15 @@ def plans_for(participant: Participant, study: LoadedStudy) -> tuple[BlockPlan, 
     """The participant's blocks."""
     human = tuple(float(v) for v in participant.human_values)
     robot = tuple(float(v) for v in participant.robot_values)
-    return block_plans(study.definition, list(participant.partner_order), human, robot)
+    return _plans(study, tuple(participant.partner_order), human, robot)
+
+
+@lru_cache(maxsize=4096)
+def _plans(
+    study: LoadedStudy, order: tuple[str, ...], human: tuple[float, ...], robot: tuple[float, ...]
+) -> tuple[BlockPlan, ...]:
+    # Frozen values of frozen inputs, so every request of a participant can share them.
+    return block_plans(study.definition, list(order), human, robot)
 
 
 _BY_TOKEN = select(Participant).where(Participant.token_hash == bindparam("token_hash"))

@@ -130,11 +130,6 @@ def start_block(session: Session, ctx: ParticipantContext, index: int) -> steps.
     return opened.step
 
 
-def _block(session: Session, participant_id: int, index: int) -> Block:
-    query = select(Block).where(Block.participant_id == participant_id, Block.block_index == index)
-    return session.execute(query).scalar_one()
-
-
 @dataclass(frozen=True)
 class Move:
     """What submitting the open step changes, computed from what is stored before anything is written.
@@ -202,7 +197,7 @@ def store_move(session: Session, ctx: ParticipantContext, move: Move) -> Submitt
     if move.opened is not None:
         steps.store_opened(session, participant.id, plan, move.opened)
         return Submitted(move.done, [*move.rows, move.opened.step])
-    _block(session, participant.id, plan.index).finished_at = utc_now()
+    steps.finish_block(session, participant.id, plan.index)
     if plan.kind == "training":
         opened = start_block(session, ctx, plan.index + 1)
         return Submitted(move.done, None if opened is None else [opened])

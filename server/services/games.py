@@ -143,4 +143,9 @@ def block_seed(participant_seed: int, block_index: int) -> int:
 
 def optimum(plan: BlockPlan) -> float:
     """The full-information optimum of one round of the block (for "% of optimal")."""
-    return optimal_return(plan.game, plan.theta)
+    return _optimum(plan.game, plan.theta)
+
+
+@lru_cache(maxsize=1024)
+def _optimum(game: ICPLGame, theta: int) -> float:
+    return optimal_return(game, theta)

@@ -50,7 +50,8 @@ class Played:
 
 
 _STEPS = StepRecord.metadata.tables[StepRecord.__tablename__]
-_PLAYED = [_STEPS.c[field.name] for field in dataclasses.fields(Played)]
+_FIELDS = tuple(field.name for field in dataclasses.fields(Played))
+_PLAYED = [_STEPS.c[name] for name in _FIELDS]
 _OUTCOME = (
     "human_action",
     "state_after",
@@ -72,6 +73,13 @@ _STEP_AT = select(*_PLAYED).where(
 )
 _ROBOT_SEED = select(Block.robot_seed).where(
     Block.participant_id == bindparam("participant"), Block.block_index == bindparam("block")
+)
+_LAST_SEQ = select(func.max(_STEPS.c.seq)).where(_STEPS.c.participant_id == bindparam("participant"))
+_BLOCKS = Block.metadata.tables[Block.__tablename__]
+_FINISH_BLOCK = (
+    update(_BLOCKS)
+    .where(_BLOCKS.c.participant_id == bindparam("participant"), _BLOCKS.c.block_index == bindparam("block"))
+    .values(finished_at=bindparam("now"))
 )
 _OPEN = insert(_STEPS)
 _COMPLETE = update(_STEPS).where(
@@ -122,11 +130,14 @@ def latest_step(session: Session, participant_id: int) -> StepRecord | None:
 
 def next_seq(session: Session, participant_id: int) -> int:
     """The sequence number the participant's next step gets."""
-    last = session.execute(
-        select(func.max(StepRecord.seq)).where(StepRecord.participant_id == participant_id)
-    )
-    value = last.scalar_one()
+    value = session.connection().execute(_LAST_SEQ, {"participant": participant_id}).scalar_one()
     return 0 if value is None else int(value) + 1
+
+
+def finish_block(session: Session, participant_id: int, block_index: int) -> None:
+    """Record that the block has ended."""
+    values = {"participant": participant_id, "block": block_index, "now": utc_now()}
+    session.connection().execute(_FINISH_BLOCK, values)
 
 
 def as_step(row: Played) -> Step:
@@ -181,7 +192,7 @@ def store_opened(session: Session, participant_id: int, plan: BlockPlan, opened:
         _OPEN,
         {
             "participant_id": participant_id,
-            **dataclasses.asdict(opened.step),
+            **{name: getattr(opened.step, name) for name in _FIELDS},
             "counts_before": counts_of(plan, opened.step.state_before),
             "robot_scores": _floats(decision.scores) or [],
             "belief": _floats(decision.belief),
