@@ -214,8 +214,10 @@ def outcome(plan: BlockPlan, participant_seed: int, row: Played, action: int) ->
     s, a_r = row.state_before, row.robot_action
     if not (0 <= action < game.n_human_actions and game.available_human[s, action]):
         raise InvalidInputError(f"action {action} is not available in this state")
-    rng = np.random.default_rng([participant_seed, row.seq])
-    s_next = int(rng.choice(game.n_states, p=game.T[s, a_r, action]))
+    p = game.T[s, a_r, action]
+    s_next = int(p.argmax())
+    if p[s_next] != 1.0:  # a certain transition needs no draw (the draw would give the same state)
+        s_next = int(np.random.default_rng([participant_seed, row.seq]).choice(game.n_states, p=p))
     task = float(game.R_task[s, a_r, action, s_next])
     robot = float(game.R_robot[s, a_r, action, s_next])
     human = float(game.R_human[plan.theta, s, a_r, action, s_next])
