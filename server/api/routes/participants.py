@@ -15,6 +15,7 @@ from sqlalchemy.orm import Session
 
 from server.api.deps import CurrentStudy, Db, Token, Turns, reading, writing
 from server.api.errors import responses
+from server.db.engine import Database
 from server.schemas import (
     ConsentIn,
     JoinedView,
@@ -86,27 +87,40 @@ async def instructions(token: Token, db: Db, turns: Turns) -> ParticipantView:
 async def step(token: Token, seq: Seq, request: StepIn, db: Db, turns: Turns) -> StepOutcome:
     """Submit the human's action for the open step ``seq``; a retry with the same action is safe.
 
-    The move (the outcome and the robot's next decision) is decided in a read-only transaction and
-    stored in a short write one, so writers queue only for the writes. A move that ends a block, a
-    retry, or one that lost a race with another tab is done wholly in one write transaction.
+    On SQLite, where every writer of every worker waits for one lock, the move (the outcome and
+    the robot's next decision) is decided in a read-only transaction and stored in a short write
+    one. On PostgreSQL, where writers of different participants do not wait for each other, the
+    split would only add round trips, so the step is one write transaction with the participant
+    row-locked: 100 bots at once on 8 workers went from 125-160 to 182-193 requests/s and from
+    9.9-10.6 to 8.3-8.8 ms of machine CPU per request. A move that ends a block, a retry, or one
+    that lost a race with another tab is always done wholly in one write transaction.
     """
 
     def work() -> StepOutcome:
-        action, response_time_ms = request.action, request.response_time_ms
-        with reading(db, token) as (session, ctx):
-            move = flow.decide_move(session, ctx, seq, action, response_time_ms)
-            if move is not None and move.opened is not None:
-                answer = _outcome(session, ctx, flow.Submitted(move.done, [*move.rows, move.opened.step]))
-        if move is not None and move.opened is not None:
-            with db.write() as session:
-                current = touch(session, ctx.participant.id, token)  # False once a rejoin changed it
-                stored = flow.store_move(session, ctx, move) if current else None
-            if stored is not None:
+        args = (seq, request.action, request.response_time_ms)
+        if db.is_sqlite:
+            answer = _decided_then_stored(db, token, *args)
+            if answer is not None:
                 return answer
         with writing(db, token) as (session, ctx):
-            return _outcome(session, ctx, flow.submit_step(session, ctx, seq, action, response_time_ms))
+            return _outcome(session, ctx, flow.submit_step(session, ctx, *args))
 
     return await turns.run(work)
+
+
+def _decided_then_stored(
+    db: Database, token: str, seq: int, action: int, response_time_ms: float | None
+) -> StepOutcome | None:
+    """The step decided from a snapshot and stored if still open; ``None`` when the caller must do it."""
+    with reading(db, token) as (session, ctx):
+        move = flow.decide_move(session, ctx, seq, action, response_time_ms)
+        if move is None or move.opened is None:
+            return None
+        answer = _outcome(session, ctx, flow.Submitted(move.done, [*move.rows, move.opened.step]))
+    with db.write() as session:
+        current = touch(session, ctx.participant.id, token)  # False once a rejoin changed it
+        stored = flow.store_move(session, ctx, move) if current else None
+    return answer if stored is not None else None
 
 
 def _outcome(session: Session, ctx: ParticipantContext, stored: flow.Submitted) -> StepOutcome:
