@@ -55,11 +55,9 @@ def create_db_engine(url: str, *, busy_timeout_ms: int = 15_000) -> Engine:
 
     @event.listens_for(engine, "begin")
     def _on_begin(connection: Connection) -> None:
-        # Straight to the driver: a statement through SQLAlchemy costs ten times more than this one.
         mode = connection.get_execution_options().get(_BEGIN_OPTION, "IMMEDIATE")
-        driver = connection.connection.driver_connection
-        assert driver is not None
-        driver.execute(f"BEGIN {mode}")
+        # Through SQLAlchemy, not the driver: "database is locked" then becomes its OperationalError (a 503).
+        connection.exec_driver_sql(f"BEGIN {mode}")
 
     return engine
 

@@ -64,11 +64,13 @@ def plans_for(participant: Participant, study: LoadedStudy) -> tuple[BlockPlan, 
     return _plans(study, tuple(participant.partner_order), human, robot)
 
 
-@lru_cache(maxsize=4096)
+@lru_cache(maxsize=512)
 def _plans(
     study: LoadedStudy, order: tuple[str, ...], human: tuple[float, ...], robot: tuple[float, ...]
 ) -> tuple[BlockPlan, ...]:
-    # Frozen values of frozen inputs, so every request of a participant can share them.
+    # Frozen values of frozen inputs, so every request of a participant can share them. The plans
+    # hold their games (about 0.7 MB each), so this keeps no more of them alive than the games'
+    # own cache (``games._game``, 512).
     return block_plans(study.definition, list(order), human, robot)
 
 

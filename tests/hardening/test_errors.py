@@ -3,6 +3,7 @@
 import asyncio
 import fcntl
 import os
+import sqlite3
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -60,6 +61,30 @@ def test_a_writer_kept_from_the_sqlite_write_gate_gets_a_503_and_stores_nothing(
         finally:
             fcntl.flock(gate, fcntl.LOCK_UN)
             os.close(gate)
+        retried = httpx.post(consent, json={"consent": True}, timeout=30)
+    assert busy.status_code == 503 and busy.json() == {"detail": "the database is busy; retry"}
+    assert stored == "consent"
+    assert retried.status_code == 200 and retried.json()["stage"] == "instructions"
+
+
+@pytest.mark.e2e
+def test_a_writer_kept_out_by_another_programs_sqlite_lock_gets_a_503_and_stores_nothing(
+    tmp_path: Path, monkeypatch
+):
+    # Another program writes the database file without the server's gate, past the busy timeout.
+    monkeypatch.setenv("ICPL_SQLITE_BUSY_TIMEOUT_MS", "300")
+    with live_server(tmp_path) as server:
+        joined = httpx.post(f"{server.url}/api/participants", json={"bot": True}, timeout=30)
+        token = joined.json()["token"]
+        consent = f"{server.url}/api/participants/{token}/consent"
+        other = sqlite3.connect(tmp_path / "icpl.sqlite3", isolation_level=None)
+        try:
+            other.execute("BEGIN IMMEDIATE")
+            busy = httpx.post(consent, json={"consent": True}, timeout=30)
+            other.execute("ROLLBACK")
+        finally:
+            other.close()
+        stored = httpx.get(f"{server.url}/api/participants/{token}", timeout=30).json()["stage"]
         retried = httpx.post(consent, json={"consent": True}, timeout=30)
     assert busy.status_code == 503 and busy.json() == {"detail": "the database is busy; retry"}
     assert stored == "consent"

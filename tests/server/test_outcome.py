@@ -53,7 +53,14 @@ def test_an_uncertain_transition_is_drawn_from_t_reproducibly_per_participant_an
     plan = _plan(game)
     s = game.initial_state
     a_r, a_h = (int(a) for a in np.argwhere(game.available_joint[s] & (game.T[s].max(-1) < 1))[0])
-    draws = [outcome(plan, 7, Played(seq, 0, 0, 0, s, a_r), a_h).state_after for seq in range(400)]
-    assert draws == [outcome(plan, 7, Played(seq, 0, 0, 0, s, a_r), a_h).state_after for seq in range(400)]
-    assert set(draws) == set(np.flatnonzero(game.T[s, a_r, a_h]))
-    assert 0.2 < draws.count(s) / len(draws) < 0.4
+    p = game.T[s, a_r, a_h]
+    for participant_seed in (7, 8):
+        rows = [Played(seq, 0, 0, 0, s, a_r) for seq in range(400)]
+        draws = [outcome(plan, participant_seed, row, a_h).state_after for row in rows]
+        # The stored data's reproducibility: the draw of a generator seeded by (participant seed, seq).
+        seeded = [
+            np.random.default_rng([participant_seed, seq]).choice(game.n_states, p=p) for seq in range(400)
+        ]
+        assert draws == seeded
+        assert set(draws) == set(np.flatnonzero(p))
+        assert 0.2 < draws.count(s) / len(draws) < 0.4
