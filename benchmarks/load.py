@@ -105,6 +105,31 @@ def _stored(url: str) -> tuple[int, int]:
     return int(steps), int(complete)
 
 
+def _cpu_times() -> list[int] | None:
+    """The machine's CPU time so far in clock ticks (``/proc/stat``: user, nice, system, idle,
+    iowait, irq, softirq, steal), or ``None`` where there is no ``/proc/stat``."""
+    try:
+        with open("/proc/stat") as stat:
+            return [int(value) for value in stat.readline().split()[1:9]]
+    except OSError:
+        return None
+
+
+def _cpu_use(before: list[int] | None, after: list[int] | None, requests: int) -> str:
+    """How the machine's CPU went during the run: busy, idle and stolen by the host."""
+    if before is None or after is None:
+        return "CPU use not measured (no /proc/stat)."
+    spent = [b - a for a, b in zip(before, after, strict=True)]
+    total = sum(spent) or 1
+    idle, steal = spent[3] + spent[4], spent[7]
+    busy_ms = (total - idle - steal) / os.sysconf("SC_CLK_TCK") * 1000 / max(requests, 1)
+    return (
+        f"CPU during the run (all processes): busy {100 * (total - idle - steal) / total:.0f}%, "
+        f"idle {100 * idle / total:.0f}%, stolen by the host {100 * steal / total:.0f}%; "
+        f"{busy_ms:.2f} ms of busy CPU per request."
+    )
+
+
 def run(args: argparse.Namespace, folder: Path) -> str:
     load_before = " / ".join(f"{value:.1f}" for value in os.getloadavg())
     backend = "postgresql" if args.postgres else "sqlite"
@@ -117,6 +142,7 @@ def run(args: argparse.Namespace, folder: Path) -> str:
         results: list[BotResult] = []
         failures: list[str] = []
         started = time.monotonic()
+        cpu_before = _cpu_times()
         deadline = started + args.seconds
         probe = threading.Thread(
             target=_probe, args=(server.url, args.probe_interval, stop, deadline, probes)
@@ -132,6 +158,7 @@ def run(args: argparse.Namespace, folder: Path) -> str:
                 ]
                 _, pending = wait(futures, timeout=max(0.0, deadline - time.monotonic()))
                 wall = time.monotonic() - started
+                cpu_after = _cpu_times()
                 stop.set()
                 if pending:
                     server.stop()
@@ -198,6 +225,8 @@ def run(args: argparse.Namespace, folder: Path) -> str:
         f"{probe_p[2]:.1f} | {len(probes)} |",
         "",
         f"Step p99 / trivial p99 = **{step_p[2] / probe_p[2]:.2f}** (target: at most 5).",
+        "",
+        _cpu_use(cpu_before, cpu_after, requests),
         "",
     ]
     if failures:
