@@ -7,13 +7,14 @@ page needs next.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Annotated
 
 from fastapi import APIRouter, Path
 from pydantic import BaseModel, ConfigDict
 from sqlalchemy.orm import Session
 
-from server.api.deps import CurrentStudy, Db, Token, Turns, reading, writing
+from server.api.deps import CurrentStudy, Db, ParticipantTurns, Token, Turns, reading, writing
 from server.api.errors import responses
 from server.db.engine import Database
 from server.schemas import (
@@ -34,6 +35,19 @@ router = APIRouter(prefix="/api/participants", tags=["participants"])
 Seq = Annotated[int, Path(ge=0, le=1_000_000)]
 BlockIndex = Annotated[int, Path(ge=0, le=100)]
 WRITE_ERRORS = responses(400, 404, 409, 413, 422, 503)
+
+
+async def _act(
+    turns: ParticipantTurns, db: Database, token: str, act: Callable[[Session, ParticipantContext], None]
+) -> ParticipantView:
+    """Do ``act`` in a write transaction with the participant of ``token`` locked; answer their new view."""
+
+    def work() -> ParticipantView:
+        with writing(db, token) as (session, ctx):
+            act(session, ctx)
+            return views.participant_view(session, ctx)
+
+    return await turns.run(work)
 
 
 @router.post("", status_code=201, response_model=JoinedView, responses=responses(413, 422, 503))
@@ -62,25 +76,13 @@ async def read(token: Token, db: Db, turns: Turns) -> ParticipantView:
 @router.post("/{token}/consent", response_model=ParticipantView, responses=WRITE_ERRORS)
 async def consent(token: Token, request: ConsentIn, db: Db, turns: Turns) -> ParticipantView:
     """Give (or refuse) consent."""
-
-    def work() -> ParticipantView:
-        with writing(db, token) as (session, ctx):
-            flow.consent(session, ctx, request.consent)
-            return views.participant_view(session, ctx)
-
-    return await turns.run(work)
+    return await _act(turns, db, token, lambda session, ctx: flow.consent(session, ctx, request.consent))
 
 
 @router.post("/{token}/instructions", response_model=ParticipantView, responses=WRITE_ERRORS)
 async def instructions(token: Token, db: Db, turns: Turns) -> ParticipantView:
     """Confirm the instructions were read; the first training task opens."""
-
-    def work() -> ParticipantView:
-        with writing(db, token) as (session, ctx):
-            flow.finish_instructions(session, ctx)
-            return views.participant_view(session, ctx)
-
-    return await turns.run(work)
+    return await _act(turns, db, token, flow.finish_instructions)
 
 
 @router.post("/{token}/steps/{seq}", response_model=StepOutcome, responses=WRITE_ERRORS)
@@ -132,24 +134,20 @@ def _outcome(session: Session, ctx: ParticipantContext, stored: flow.Submitted) 
 async def survey(token: Token, block: BlockIndex, request: SurveyIn, db: Db, turns: Turns) -> ParticipantView:
     """Answer the Likert items about the partner of ``block``; the next partner starts."""
 
-    def work() -> ParticipantView:
-        with writing(db, token) as (session, ctx):
-            answers.submit_survey(session, ctx, block, request.answers)
-            return views.participant_view(session, ctx)
+    def act(session: Session, ctx: ParticipantContext) -> None:
+        answers.submit_survey(session, ctx, block, request.answers)
 
-    return await turns.run(work)
+    return await _act(turns, db, token, act)
 
 
 @router.post("/{token}/questionnaire", response_model=ParticipantView, responses=WRITE_ERRORS)
 async def questionnaire(token: Token, request: QuestionnaireIn, db: Db, turns: Turns) -> ParticipantView:
     """Answer the final questionnaire; the answer shows the completion code once all is stored."""
 
-    def work() -> ParticipantView:
-        with writing(db, token) as (session, ctx):
-            answers.submit_questionnaire(session, ctx, request.answers)
-            return views.participant_view(session, ctx)
+    def act(session: Session, ctx: ParticipantContext) -> None:
+        answers.submit_questionnaire(session, ctx, request.answers)
 
-    return await turns.run(work)
+    return await _act(turns, db, token, act)
 
 
 class EventIn(BaseModel):
