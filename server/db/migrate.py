@@ -13,7 +13,7 @@ from alembic.config import Config
 from alembic.runtime.migration import MigrationContext
 from alembic.script import ScriptDirectory
 
-from server.db.engine import create_db_engine
+from server.db.engine import create_db_engine, sync_wal, wal_file
 
 MIGRATIONS = Path(__file__).resolve().parents[2] / "migrations"
 
@@ -27,13 +27,15 @@ def alembic_config(database_url: str) -> Config:
 
 
 def upgrade(database_url: str, revision: str = "head") -> None:
-    """Apply the migrations up to ``revision``."""
+    """Apply the migrations up to ``revision``; on disk when this returns."""
     command.upgrade(alembic_config(database_url), revision)
+    sync_wal(wal_file(database_url))
 
 
 def downgrade(database_url: str, revision: str) -> None:
-    """Revert the migrations down to ``revision`` (``base`` for an empty schema)."""
+    """Revert the migrations down to ``revision`` (``base``: an empty schema); on disk when this returns."""
     command.downgrade(alembic_config(database_url), revision)
+    sync_wal(wal_file(database_url))
 
 
 def current_revision(database_url: str) -> str | None:

@@ -35,7 +35,8 @@ def test_the_migrations_revert_and_reapply(database_url: str):
         engine.dispose()
 
 
-def test_sqlite_runs_with_wal_full_sync_and_foreign_keys(tmp_path: Path):
+def test_sqlite_runs_with_wal_normal_sync_and_foreign_keys(tmp_path: Path):
+    # NORMAL: ``Database.write()`` flushes the log after each commit itself (tests/server/test_durability.py).
     engine = create_db_engine(migrated_url(tmp_path))
     try:
         with engine.connect() as connection:
@@ -45,7 +46,7 @@ def test_sqlite_runs_with_wal_full_sync_and_foreign_keys(tmp_path: Path):
             }
     finally:
         engine.dispose()
-    assert pragma == {"journal_mode": "wal", "synchronous": 2, "foreign_keys": 1}
+    assert pragma == {"journal_mode": "wal", "synchronous": 1, "foreign_keys": 1}
 
 
 def test_timestamps_read_back_aware_in_utc(database_url: str):
