@@ -18,8 +18,14 @@ SINGLE_THREADED_BLAS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THRE
 BLAS thread per core only contends with the simulation's worker processes and the server's
 workers (a 6-round MaxEnt game: 1.1 s with threads on a busy 2-core machine, 0.15 s without)."""
 
-for _variable in SINGLE_THREADED_BLAS:
-    os.environ.setdefault(_variable, "1")
+
+def single_threaded_blas() -> None:
+    """Set each of ``SINGLE_THREADED_BLAS`` to 1 unless already set (child processes inherit it)."""
+    for variable in SINGLE_THREADED_BLAS:
+        os.environ.setdefault(variable, "1")
+
+
+single_threaded_blas()
 
 COMMANDS: tuple[str, ...] = (
     "server.commands.simulate",

@@ -6,13 +6,12 @@ import argparse
 import os
 import sys
 
-import uvicorn
-
 from server.db.engine import Database, create_db_engine
 from server.db.migrate import upgrade
 from server.definition.loader import load_study
 from server.services.experimenter import issue_token, set_token
 from server.settings import Settings
+from server.workers import PortInUseError, check_free, serve
 
 NAME = "serve"
 HELP = "Apply the migrations, then run the study server (prints the participant link)."
@@ -22,7 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``icpl serve``."""
     parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
     parser.add_argument("--port", type=int, default=8000, help="port (default 8000)")
-    parser.add_argument("--workers", type=int, default=1, help="uvicorn worker processes (default 1)")
+    parser.add_argument(
+        "--workers", type=int, default=1, help="worker processes, one SO_REUSEPORT socket each (default 1)"
+    )
     parser.add_argument("--database-url", help="overrides ICPL_DATABASE_URL")
     parser.add_argument("--study", help="study TOML file; overrides ICPL_STUDY_FILE")
 
@@ -58,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
     settings = Settings()
     try:
         study = load_study(settings.study_file)
-    except ValueError as error:
+        check_free(args.host, args.port)
+    except (ValueError, PortInUseError) as error:
         print(f"icpl serve: {error}", file=sys.stderr)
         return 2
     token = prepare(settings)
@@ -80,12 +82,8 @@ def run(args: argparse.Namespace) -> int:
         f"  use it as: curl -H 'Authorization: Bearer <token>' {base}/api/experimenter/participants",
         flush=True,
     )
-    uvicorn.run(
-        "server.api.app:create_app",
-        factory=True,
-        host=args.host,
-        port=args.port,
-        workers=args.workers,
-        log_level="warning",
-    )
-    return 0
+    try:
+        return serve(args.host, args.port, args.workers)
+    except PortInUseError as error:
+        print(f"icpl serve: {error}", file=sys.stderr)
+        return 2

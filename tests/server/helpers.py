@@ -218,17 +218,13 @@ class LiveServer:
         command = [
             sys.executable,
             "-m",
-            "uvicorn",
-            "--factory",
-            "server.api.app:create_app",
+            "server.workers",
             "--host",
             "127.0.0.1",
             "--port",
             str(self.port),
             "--workers",
             str(self.workers),
-            "--log-level",
-            "warning",
         ]
         self.process = subprocess.Popen(command, cwd=REPO, env=env, start_new_session=True)
         deadline = time.monotonic() + 60

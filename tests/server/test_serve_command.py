@@ -2,6 +2,7 @@
 
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -83,3 +84,15 @@ def test_serve_refuses_a_broken_study_file(tmp_path):
     done = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=120, check=False)
     assert done.returncode == 2
     assert "problem(s)" in done.stderr and "task: Field required" in done.stderr
+
+
+def test_serve_refuses_a_port_in_use_before_touching_the_database(tmp_path):
+    port = free_port()
+    database = tmp_path / "db.sqlite3"
+    command = [sys.executable, "-m", "server.cli", "serve", "--port", str(port), "--workers", "2"]
+    command += ["--database-url", f"sqlite:///{database}"]
+    with socket.create_server(("127.0.0.1", port)):
+        done = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=120, check=False)
+    assert done.returncode == 2
+    assert f"icpl serve: cannot listen on 127.0.0.1:{port}" in done.stderr
+    assert not database.exists()

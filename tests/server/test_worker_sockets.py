@@ -1,0 +1,145 @@
+"""``server.workers``: each worker accepts on its own socket, a dead one is replaced, a taken port refused.
+
+Connections are counted per worker from ``/proc`` (the server's sockets in state ESTABLISHED on
+its port, matched to the processes holding them), so these tests run on Linux only.
+"""
+
+import http.client
+import os
+import signal
+import socket
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from server.workers import PortInUseError, check_free, listeners, main
+from tests.server.helpers import free_port, live_server
+
+pytestmark = [
+    pytest.mark.e2e,
+    pytest.mark.skipif(sys.platform != "linux", reason="SO_REUSEPORT balancing and /proc are Linux's"),
+]
+
+CONNECTIONS = 64
+
+
+def _workers(supervisor: int) -> set[int]:
+    """The supervisor's child processes that serve (not multiprocessing's resource tracker)."""
+    workers = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            parent = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            command = (stat.parent / "cmdline").read_text()
+        except OSError:
+            continue
+        if parent == supervisor and "resource_tracker" not in command:
+            workers.add(int(stat.parent.name))
+    return workers
+
+
+def _established(port: int) -> set[int]:
+    """Socket inodes of the established connections whose local port is ``port``."""
+    inodes = set()
+    for line in Path("/proc/net/tcp").read_text().splitlines()[1:]:
+        fields = line.split()
+        if int(fields[1].split(":")[1], 16) == port and fields[3] == "01":
+            inodes.add(int(fields[9]))
+    return inodes
+
+
+def _connections_per_worker(supervisor: int, port: int) -> dict[int, int]:
+    inodes = _established(port)
+    counts = {}
+    for pid in _workers(supervisor):
+        sockets = [os.readlink(fd) for fd in Path(f"/proc/{pid}/fd").iterdir() if fd.is_symlink()]
+        counts[pid] = sum(1 for t in sockets if t.startswith("socket:[") and int(t[8:-1]) in inodes)
+    return counts
+
+
+def _open_connections(port: int, count: int) -> list[http.client.HTTPConnection]:
+    """``count`` keep-alive connections opened at once (as bots joining), each with one answered request."""
+    opened = [http.client.HTTPConnection("127.0.0.1", port, timeout=30) for _ in range(count)]
+    for connection in opened:
+        connection.connect()
+    for connection in opened:
+        connection.request("GET", "/api/health")
+    for connection in opened:
+        response = connection.getresponse()
+        response.read()
+        assert response.status == 200
+    return opened
+
+
+def test_each_of_two_workers_accepts_a_share_of_the_connections(tmp_path):
+    with live_server(tmp_path, workers=2) as server:
+        assert server.process is not None
+        opened = _open_connections(server.port, CONNECTIONS)
+        try:
+            counts = _connections_per_worker(server.process.pid, server.port)
+        finally:
+            for connection in opened:
+                connection.close()
+    # The kernel picks a socket by a hash of the client's port: binomial(64, 1/2) per worker, so
+    # fewer than 16 (4 standard deviations) would mean the connections are not being spread.
+    # uvicorn's shared socket gave one worker 184 of 201 connections at once.
+    assert len(counts) == 2
+    assert sum(counts.values()) == CONNECTIONS
+    assert min(counts.values()) >= 16, counts
+
+
+def test_a_worker_killed_with_sigkill_is_replaced_and_the_server_keeps_answering(tmp_path):
+    with live_server(tmp_path, workers=2) as server:
+        assert server.process is not None
+        before = _workers(server.process.pid)
+        assert len(before) == 2
+        victim = min(before)
+        os.kill(victim, signal.SIGKILL)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            now = _workers(server.process.pid)
+            if len(now) == 2 and victim not in now:
+                break
+            time.sleep(0.1)
+        assert len(now) == 2 and victim not in now, now
+        opened = _open_connections(server.port, CONNECTIONS)  # each waits for its worker, none is refused
+        for connection in opened:
+            connection.close()
+        assert server.process.poll() is None
+
+
+def test_a_port_something_listens_on_is_refused_with_a_clear_message(capsys):
+    port = free_port()
+    with socket.create_server(("127.0.0.1", port)):
+        with pytest.raises(PortInUseError, match=f"cannot listen on 127.0.0.1:{port}"):
+            check_free("127.0.0.1", port)
+        assert main(["--port", str(port), "--workers", "2"]) == 2
+    assert f"cannot listen on 127.0.0.1:{port}" in capsys.readouterr().err
+
+
+def test_a_second_server_on_a_port_a_worker_group_holds_is_refused():
+    # SO_REUSEPORT lets any socket of the same user with the option join the group: the check
+    # (a bind without it) keeps a second server from silently taking half the connections.
+    port = free_port()
+    group = listeners("127.0.0.1", port, 2)
+    try:
+        with pytest.raises(PortInUseError):
+            listeners("127.0.0.1", port, 2)
+    finally:
+        for sock in group:
+            sock.close()
+    check_free("127.0.0.1", port)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--port", "0", "--workers", "2"], "port must be in 1..65535, not 0"),
+        (["--port", "70000", "--workers", "1"], "port must be in 1..65535, not 70000"),
+        (["--workers", "0"], "workers must be at least 1, not 0"),
+    ],
+)
+def test_bad_options_are_refused_with_a_clear_message(argv, message, capsys):
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
