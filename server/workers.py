@@ -18,13 +18,14 @@ this after migrating the database).
 from __future__ import annotations
 
 import argparse
+import ctypes
 import multiprocessing
+import os
 import signal
 import socket
 import sys
-import threading
+import time
 from multiprocessing.process import BaseProcess
-from types import FrameType
 
 import uvicorn
 from uvicorn.config import STARTUP_FAILURE
@@ -33,6 +34,9 @@ from server.cli import single_threaded_blas
 
 APP = "server.api.app:create_app"
 """The app factory every worker runs."""
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+PR_SET_PDEATHSIG = 1
+"""Linux ``prctl`` option: the signal a process gets when its parent dies."""
 
 
 class PortInUseError(OSError):
@@ -63,18 +67,27 @@ def check_free(host: str, port: int) -> None:
 def listeners(host: str, port: int, count: int, backlog: int = 2048) -> list[socket.socket]:
     """``count`` listening sockets on ``host:port``, one ``SO_REUSEPORT`` group."""
     check_free(host, port)
-    sockets = []
-    for _ in range(count):
-        sock = socket.socket(_family(host), socket.SOCK_STREAM)
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
-        sock.bind((host, port))
-        sock.listen(backlog)
-        sockets.append(sock)
+    sockets: list[socket.socket] = []
+    try:
+        for _ in range(count):
+            sock = socket.socket(_family(host), socket.SOCK_STREAM)
+            sockets.append(sock)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
+            sock.bind((host, port))
+            sock.listen(backlog)
+    except OSError:
+        for sock in sockets:
+            sock.close()
+        raise
     return sockets
 
 
-def _worker(sock: socket.socket, log_level: str) -> None:
+def _worker(sock: socket.socket, log_level: str, parent: int) -> None:
+    # Stop with the parent, even one killed with SIGKILL: an orphan would keep the port.
+    ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    if os.getppid() != parent:
+        return
     server = uvicorn.Server(uvicorn.Config(APP, factory=True, log_level=log_level))
     server.run(sockets=[sock])
     if not server.started:
@@ -82,10 +95,11 @@ def _worker(sock: socket.socket, log_level: str) -> None:
 
 
 def serve(host: str, port: int, workers: int, log_level: str = "warning") -> int:
-    """Serve the app with ``workers`` processes until SIGINT or SIGTERM; the exit code.
+    """Serve the app with ``workers`` processes until SIGINT, SIGTERM or SIGHUP; the exit code.
 
     A worker that exits is started again on its socket, unless it failed before it started
-    serving (the app would fail the same way again): then all stop and the code is 1.
+    serving (the app would fail the same way again): then all stop and the code is 1. On the
+    way out every worker gets SIGTERM (uvicorn's graceful shutdown), and SIGKILL after 30 s.
     """
     if not 0 < port < 65536:
         raise ValueError(f"port must be in 1..65535, not {port}")
@@ -96,38 +110,44 @@ def serve(host: str, port: int, workers: int, log_level: str = "warning") -> int
         return 0
     sockets = listeners(host, port, workers)
     spawn = multiprocessing.get_context("spawn")
-    stop = threading.Event()
+    signals: list[int] = []  # the handler only appends: it may interrupt anything
 
     def start(index: int) -> BaseProcess:
-        process = spawn.Process(target=_worker, args=(sockets[index], log_level), name=f"worker-{index}")
+        args = (sockets[index], log_level, os.getpid())
+        process = spawn.Process(target=_worker, args=args, name=f"worker-{index}")
         process.start()
         return process
 
-    def on_signal(_signum: int, _frame: FrameType | None) -> None:
-        stop.set()
-
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, on_signal)
-    processes = [start(index) for index in range(workers)]
+    previous = {signum: signal.signal(signum, lambda n, _f: signals.append(n)) for signum in STOP_SIGNALS}
+    processes: list[BaseProcess] = []
     code = 0
-    while not stop.wait(0.2):
-        for index, process in enumerate(processes):
+    try:
+        processes = [start(index) for index in range(workers)]
+        while not signals and code == 0:
+            time.sleep(0.2)
+            for index, process in enumerate(processes):
+                if process.is_alive() or signals:
+                    continue
+                process.join()
+                if process.exitcode == STARTUP_FAILURE:
+                    print(f"server.workers: {process.name} failed to start; stopping", file=sys.stderr)
+                    code = 1
+                    break
+                processes[index] = start(index)
+    finally:
+        for process in processes:
             if process.is_alive():
-                continue
-            process.join()
-            if process.exitcode == STARTUP_FAILURE:
-                print(f"server.workers: {process.name} failed to start; stopping", file=sys.stderr)
-                code = 1
-                stop.set()
-                break
-            processes[index] = start(index)
-    for process in processes:
-        if process.is_alive():
-            process.terminate()
-    for process in processes:
-        process.join()
-    for sock in sockets:
-        sock.close()
+                process.terminate()
+        for sock in sockets:
+            sock.close()
+        deadline = time.monotonic() + 30
+        for process in processes:
+            process.join(max(0.0, deadline - time.monotonic()))
+            if process.is_alive():
+                process.kill()
+                process.join()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
     return code
 
 

@@ -13,10 +13,10 @@ one write lock of every worker. A SQLite file therefore commits with ``synchrono
 ``Database.write()`` syncs the log itself (``sync_wal``) after the commit, once the lock has
 passed on, and before it returns, so no request answers before its data is on the disk, as
 with FULL. One flush covers every commit before it, and the next writer works meanwhile. What
-differs from FULL: for the fraction of a millisecond before that flush, another request can read
-a commit that a power cut would still undo (never one that a crash of the server would undo:
-the operating system keeps what was written). Migrations sync the log when they end.
-In-memory databases keep FULL (there is no log file to sync).
+differs from FULL: until that flush returns (about 0.4 ms here, longer on a busy disk), another
+request can read a commit that a power cut would still undo (never one that a crash of the
+server would undo: the operating system keeps what was written). Migrations sync the log when
+they end. A database that is not a file in WAL mode keeps FULL.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def _sqlite_file(url: str | URL) -> Path | None:
     database = make_url(url).database
     if not database or database == ":memory:" or database.startswith("file:"):
         return None
-    return Path(database)
+    return Path(database).resolve()  # SQLite, too, keeps its log beside the file a symlink names
 
 
 def wal_file(url: str | URL) -> Path | None:
@@ -65,7 +65,7 @@ def sync_wal(wal: Path | None) -> None:
     except FileNotFoundError:
         return
     try:
-        os.fdatasync(fd)
+        getattr(os, "fdatasync", os.fsync)(fd)  # macOS has no fdatasync
     finally:
         os.close(fd)
 
@@ -83,9 +83,9 @@ def create_db_engine(url: str, *, busy_timeout_ms: int = 15_000) -> Engine:
     def _on_connect(dbapi_connection: Any, _record: Any) -> None:
         dbapi_connection.isolation_level = None
         cursor = dbapi_connection.cursor()
-        if path is not None:
-            cursor.execute("PRAGMA journal_mode=WAL")
-        cursor.execute(f"PRAGMA synchronous={'NORMAL' if path is not None else 'FULL'}")
+        wal = path is not None and cursor.execute("PRAGMA journal_mode=WAL").fetchone()[0] == "wal"
+        # NORMAL only where Database.write() flushes the log itself (a file that took WAL mode).
+        cursor.execute(f"PRAGMA synchronous={'NORMAL' if wal else 'FULL'}")
         cursor.execute(f"PRAGMA busy_timeout={int(busy_timeout_ms)}")
         cursor.execute("PRAGMA foreign_keys=ON")
         cursor.close()

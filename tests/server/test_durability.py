@@ -9,6 +9,7 @@ commit is already there for another connection to read.
 import fcntl
 import os
 import sqlite3
+from contextlib import closing
 from pathlib import Path
 
 import pytest
@@ -54,7 +55,7 @@ def test_a_write_flushes_its_log_once_after_the_gate_is_free_and_before_it_retur
     seen.clear()
 
     def tokens_readable_elsewhere() -> int:
-        with sqlite3.connect(path) as other:
+        with closing(sqlite3.connect(path)) as other:
             return int(other.execute("SELECT count(*) FROM experimenter_credentials").fetchone()[0])
 
     observe[0] = lambda: (_gate_is_free(tmp_path / "icpl.sqlite3.write-lock"), tokens_readable_elsewhere())
@@ -77,12 +78,30 @@ def test_migrations_end_with_their_log_flushed_while_another_connection_keeps_it
     # syncs that) and removes it; with a server's connection open the log stays and must be flushed.
     path = tmp_path / "icpl.sqlite3"
     seen, _ = flushes
-    with sqlite3.connect(path) as server:
+    with closing(sqlite3.connect(path)) as server:
         server.execute("PRAGMA journal_mode=WAL")
         server.execute("SELECT count(*) FROM sqlite_master").fetchall()  # it now holds the log open
         upgrade(f"sqlite:///{path}")
         assert Path(str(path) + "-wal").exists()
         assert seen[-1][0] == str(path) + "-wal"
+
+
+@pytest.mark.skipif(not Path("/proc/self/fd").exists(), reason="reads file names from /proc")
+def test_a_database_named_through_a_symlink_flushes_the_log_beside_the_real_file(tmp_path, flushes):
+    real = tmp_path / "real"
+    real.mkdir()
+    (tmp_path / "icpl.sqlite3").symlink_to(real / "icpl.sqlite3")
+    url = f"sqlite:///{tmp_path / 'icpl.sqlite3'}"
+    upgrade(url)
+    database = Database(create_db_engine(url))
+    seen, _ = flushes
+    try:
+        with database.write() as session:
+            set_token(session, "a-token-of-the-experimenter")
+        assert seen[-1][0] == str(real / "icpl.sqlite3-wal")
+        assert not (tmp_path / "icpl.sqlite3-wal").exists()
+    finally:
+        database.dispose()
 
 
 def test_only_a_sqlite_file_has_a_log_to_flush(tmp_path):

@@ -16,10 +16,11 @@ from tests.server.helpers import REPO, free_port
 pytestmark = pytest.mark.e2e
 
 
-def _serve(url: str, port: int) -> tuple[subprocess.Popen[str], list[str]]:
+def _serve(url: str, port: int, workers: int = 1) -> tuple[subprocess.Popen[str], list[str]]:
     env = {**os.environ, "ICPL_DATABASE_URL": url}
     env.pop("ICPL_STUDY_FILE", None)
     command = [sys.executable, "-m", "server.cli", "serve", "--host", "127.0.0.1", "--port", str(port)]
+    command += ["--workers", str(workers)]
     process = subprocess.Popen(
         command, cwd=REPO, env=env, stdout=subprocess.PIPE, text=True, start_new_session=True
     )
@@ -39,10 +40,11 @@ def _stop(process: subprocess.Popen[str]) -> None:
     process.stdout.close()
 
 
-def test_serve_migrates_prints_the_links_and_serves_the_default_study(tmp_path):
+@pytest.mark.parametrize("workers", [1, 2])
+def test_serve_migrates_prints_the_links_and_serves_the_default_study(tmp_path, workers):
     url = f"sqlite:///{tmp_path / 'fresh' / 'icpl.sqlite3'}"
     port = free_port()
-    process, lines = _serve(url, port)
+    process, lines = _serve(url, port, workers)
     try:
         assert f"Participant link: http://127.0.0.1:{port}/join" in lines
         login = next(line for line in lines if line.startswith("Experimenter login (shown once"))
@@ -62,7 +64,7 @@ def test_serve_migrates_prints_the_links_and_serves_the_default_study(tmp_path):
         assert listing.status_code == 200 and listing.json() == []
     finally:
         _stop(process)
-    process, lines = _serve(url, port)
+    process, lines = _serve(url, port, workers)
     _stop(process)
     assert any("the token printed at first start" in line for line in lines)
     assert not any(line.startswith("Experimenter login (shown once") for line in lines)

@@ -53,22 +53,36 @@ def _connections_per_worker(supervisor: int, port: int) -> dict[int, int]:
     inodes = _established(port)
     counts = {}
     for pid in _workers(supervisor):
-        sockets = [os.readlink(fd) for fd in Path(f"/proc/{pid}/fd").iterdir() if fd.is_symlink()]
+        sockets = []
+        for fd in Path(f"/proc/{pid}/fd").iterdir():
+            try:
+                sockets.append(os.readlink(fd))
+            except OSError:  # closed meanwhile
+                continue
         counts[pid] = sum(1 for t in sockets if t.startswith("socket:[") and int(t[8:-1]) in inodes)
     return counts
 
 
-def _open_connections(port: int, count: int) -> list[http.client.HTTPConnection]:
-    """``count`` keep-alive connections opened at once (as bots joining), each with one answered request."""
-    opened = [http.client.HTTPConnection("127.0.0.1", port, timeout=30) for _ in range(count)]
+def _ask_all(opened: list[http.client.HTTPConnection]) -> None:
     for connection in opened:
-        connection.connect()
-    for connection in opened:
-        connection.request("GET", "/api/health")
+        connection.request("GET", "/api/health")  # reconnects one the server closed as idle
     for connection in opened:
         response = connection.getresponse()
         response.read()
         assert response.status == 200
+
+
+def _open_connections(port: int, count: int) -> list[http.client.HTTPConnection]:
+    """``count`` keep-alive connections opened at once (as bots joining), all just answered.
+
+    A worker that started late answers its share late, and the other may have closed its idle
+    ones by then (uvicorn's keep-alive timeout is 5 s), so all are asked a second time.
+    """
+    opened = [http.client.HTTPConnection("127.0.0.1", port, timeout=30) for _ in range(count)]
+    for connection in opened:
+        connection.connect()
+    _ask_all(opened)
+    _ask_all(opened)
     return opened
 
 
@@ -107,6 +121,20 @@ def test_a_worker_killed_with_sigkill_is_replaced_and_the_server_keeps_answering
         for connection in opened:
             connection.close()
         assert server.process.poll() is None
+
+
+def test_workers_stop_when_their_supervisor_is_killed_and_free_the_port(tmp_path):
+    with live_server(tmp_path, workers=2) as server:
+        assert server.process is not None
+        workers = _workers(server.process.pid)
+        assert len(workers) == 2
+        os.kill(server.process.pid, signal.SIGKILL)
+        server.process.wait()
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and any(Path(f"/proc/{pid}").exists() for pid in workers):
+            time.sleep(0.1)
+        assert not any(Path(f"/proc/{pid}").exists() for pid in workers)
+        check_free("127.0.0.1", server.port)
 
 
 def test_a_port_something_listens_on_is_refused_with_a_clear_message(capsys):
