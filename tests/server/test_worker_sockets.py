@@ -8,6 +8,7 @@ import http.client
 import os
 import signal
 import socket
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -15,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from server.workers import PortInUseError, check_free, listeners, main
-from tests.server.helpers import free_port, live_server
+from tests.server.helpers import REPO, free_port, live_server
 
 pytestmark = [
     pytest.mark.e2e,
@@ -171,3 +172,15 @@ def test_a_second_server_on_a_port_a_worker_group_holds_is_refused():
 def test_bad_options_are_refused_with_a_clear_message(argv, message, capsys):
     assert main(argv) == 2
     assert message in capsys.readouterr().err
+
+
+def test_workers_that_cannot_start_stop_the_server_with_an_error(tmp_path):
+    # The app refuses a database whose migrations are behind: restarting would fail the same way.
+    env = {**os.environ, "ICPL_DATABASE_URL": f"sqlite:///{tmp_path / 'unmigrated.sqlite3'}"}
+    command = [sys.executable, "-m", "server.workers", "--port", str(free_port()), "--workers", "2"]
+    done = subprocess.run(
+        command, cwd=REPO, env=env, capture_output=True, text=True, timeout=120, check=False
+    )
+    assert done.returncode == 1
+    assert "failed to start; stopping" in done.stderr
+    assert "icpl db upgrade" in done.stderr
