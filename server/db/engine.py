@@ -10,9 +10,10 @@ SQLAlchemy URL (PostgreSQL) is used as is; there, writers lock the participant r
 Durability. The notes ask for ``synchronous=FULL`` (a commit survives a power cut), which makes
 each commit wait for the disk (``fdatasync`` of the log, about 0.4 ms here) while it holds the
 one write lock of every worker. A SQLite file therefore commits with ``synchronous=NORMAL`` and
-``Database.write()`` syncs the log itself (``sync_wal``) after the commit, once the lock has
-passed on, and before it returns, so no request answers before its data is on the disk, as
-with FULL. One flush covers every commit before it, and the next writer works meanwhile. What
+``Database.write()`` (and ``write_rows()``) syncs the log itself (``sync_wal``) after the
+commit, once the lock has passed on, and before it returns, so no request answers before its
+data is on the disk, as with FULL. One flush covers every commit before it, and the next writer
+works meanwhile. What
 differs from FULL: until that flush returns (about 0.4 ms here, longer on a busy disk), another
 request can read a commit that a power cut would still undo (never one that a crash of the
 server would undo: the operating system keeps what was written). Migrations sync the log when
@@ -25,14 +26,16 @@ import fcntl
 import os
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import Engine, create_engine, event
+from sqlalchemy import Engine, Insert, create_engine, event
 from sqlalchemy.engine import URL, Connection, make_url
 from sqlalchemy.orm import Session, sessionmaker
+
+from server.db.prepared import Compiler, Write, run_in_one_transaction
 
 _BEGIN_OPTION = "icpl_sqlite_begin"
 
@@ -178,6 +181,8 @@ class Database:
         self._reader = sessionmaker(reader, expire_on_commit=False)
         self._gate = WriteGate(_sqlite_file(engine.url), lock_timeout_s) if self.is_sqlite else None
         self._wal = wal_file(engine.url)
+        self._compiler = Compiler(engine.dialect) if self.is_sqlite else None
+        self._dbapi_error: type[Exception] = engine.dialect.loaded_dbapi.Error
 
     @contextmanager
     def write(self) -> Iterator[Session]:
@@ -185,6 +190,35 @@ class Database:
         with self._gate.held() if self._gate else nullcontext(), self._writer() as session, session.begin():
             yield session
         sync_wal(self._wal)
+
+    def write_rows(self, writes: Sequence[Write]) -> bool:
+        """``writes`` in order in one write transaction, each to change exactly one row.
+
+        ``False``, with nothing written, when one of them changes none (or more). On SQLite the
+        statements are compiled and their values converted before the write gate, and only the
+        driver runs inside it (``server.db.prepared``); elsewhere they run on a Core connection.
+        """
+        if self._compiler is None:
+            with self.engine.connect() as connection, connection.begin() as transaction:
+                for write in writes:
+                    result = connection.execute(write.statement, dict(write.values))
+                    # An INSERT of one row adds it or raises; on PostgreSQL it returns the new key
+                    # instead of a rowcount.
+                    if not isinstance(write.statement, Insert) and result.rowcount != 1:
+                        transaction.rollback()
+                        return False
+            return True
+        prepared = [self._compiler.prepare(write) for write in writes]
+        raw = self.engine.raw_connection()
+        try:
+            assert self._gate is not None
+            with self._gate.held():
+                stored = run_in_one_transaction(raw.driver_connection, prepared, self._dbapi_error)
+        finally:
+            raw.close()
+        if stored:
+            sync_wal(self._wal)
+        return stored
 
     @contextmanager
     def read(self) -> Iterator[Session]:

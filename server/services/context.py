@@ -13,6 +13,7 @@ from sqlalchemy.orm import Session
 
 from server.db.base import utc_now
 from server.db.models import Participant, StudyVersion
+from server.db.prepared import Write
 from server.definition.loader import LoadedStudy, parse_study
 from server.services.errors import NotFoundError
 from server.services.games import BlockPlan, block_plans
@@ -96,10 +97,10 @@ def load_participant(session: Session, token: str, *, for_update: bool) -> Parti
     return ParticipantContext(participant, study, plans_for(participant, study))
 
 
-def touch(session: Session, participant_id: int, token: str) -> bool:
-    """Record that the participant was active just now, if ``token`` is still theirs (a rejoin changes it).
+def touch_write(participant_id: int, token: str) -> Write:
+    """The update recording that the participant was active just now, if ``token`` is still theirs.
 
-    What loading them ``for_update`` does, for a write that follows a read-only transaction.
+    It changes no row once a rejoin changed the token. What loading them ``for_update`` does,
+    for a write that follows a read-only transaction.
     """
-    values = {"participant": participant_id, "hash": token_hash(token), "now": utc_now()}
-    return bool(session.connection().execute(_TOUCH, values).rowcount == 1)
+    return Write(_TOUCH, {"participant": participant_id, "hash": token_hash(token), "now": utc_now()})

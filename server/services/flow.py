@@ -16,11 +16,12 @@ from sqlalchemy.orm import Session, object_session
 
 from server.db.base import utc_now
 from server.db.models import Block, Participant
+from server.db.prepared import Write
 from server.definition.loader import LoadedStudy
 from server.schemas import JoinIn
 from server.services import steps
 from server.services.assignment import individual_rewards, partner_order
-from server.services.context import ParticipantContext, plans_for, store_study, token_hash
+from server.services.context import ParticipantContext, plans_for, store_study, token_hash, touch_write
 from server.services.errors import ConflictError
 from server.services.events import log_join, set_stage
 from server.services.games import block_seed, optimum
@@ -203,6 +204,23 @@ def store_move(session: Session, ctx: ParticipantContext, move: Move) -> Submitt
         return Submitted(move.done, None if opened is None else [opened])
     set_stage(session, participant, "survey")
     return Submitted(move.done, None)
+
+
+def continuing_writes(ctx: ParticipantContext, token: str, move: Move) -> list[Write]:
+    """Storing a ``move`` that continues its block, decided in an earlier read-only transaction.
+
+    The participant is marked active, the step completed and the next one opened, in that order,
+    each changing one row: the move is stored only if all three do, that is while ``token`` is
+    still the participant's (a rejoin changes it) and the step is still open (see ``store_move``).
+    """
+    assert move.opened is not None, "a move that ends a block moves the participant on (store_move)"
+    participant = ctx.participant
+    plan = ctx.plans[move.done.block_index]
+    return [
+        touch_write(participant.id, token),
+        steps.outcome_write(participant.id, plan, move.done, move.response_time_ms),
+        steps.opened_write(participant.id, plan, move.opened),
+    ]
 
 
 def submit_step(

@@ -22,6 +22,7 @@ from sqlalchemy.orm import Session
 
 from server.db.base import utc_now
 from server.db.models import Block, StepRecord
+from server.db.prepared import Write
 from server.services.errors import InvalidInputError
 from server.services.games import BlockPlan, robot_for
 from study.game import FloatArray
@@ -185,23 +186,27 @@ def decide(
     return Opened(step, decision)
 
 
-def store_opened(session: Session, participant_id: int, plan: BlockPlan, opened: Opened) -> None:
-    """Insert the opened step with the objects left and the robot's scores and beliefs."""
+def opened_write(participant_id: int, plan: BlockPlan, opened: Opened) -> Write:
+    """The insert of the opened step with the objects left and the robot's scores and beliefs."""
     decision = opened.decision
-    session.connection().execute(
-        _OPEN,
-        {
-            "participant_id": participant_id,
-            **{name: getattr(opened.step, name) for name in _FIELDS},
-            "counts_before": counts_of(plan, opened.step.state_before),
-            "robot_scores": _floats(decision.scores) or [],
-            "belief": _floats(decision.belief),
-            "predicted_human": _floats(decision.predicted_human),
-            "information_gain": _floats(decision.information_gain),
-            "alpha": None if decision.alpha is None else float(decision.alpha),
-            "opened_at": utc_now(),
-        },
-    )
+    values = {
+        "participant_id": participant_id,
+        **{name: getattr(opened.step, name) for name in _FIELDS},
+        "counts_before": counts_of(plan, opened.step.state_before),
+        "robot_scores": _floats(decision.scores) or [],
+        "belief": _floats(decision.belief),
+        "predicted_human": _floats(decision.predicted_human),
+        "information_gain": _floats(decision.information_gain),
+        "alpha": None if decision.alpha is None else float(decision.alpha),
+        "opened_at": utc_now(),
+    }
+    return Write(_OPEN, values)
+
+
+def store_opened(session: Session, participant_id: int, plan: BlockPlan, opened: Opened) -> None:
+    """Insert the opened step (``opened_write``)."""
+    write = opened_write(participant_id, plan, opened)
+    session.connection().execute(write.statement, dict(write.values))
 
 
 def outcome(plan: BlockPlan, participant_seed: int, row: Played, action: int) -> Played:
@@ -232,24 +237,28 @@ def outcome(plan: BlockPlan, participant_seed: int, row: Played, action: int) ->
     )
 
 
+def outcome_write(
+    participant_id: int, plan: BlockPlan, done: Played, response_time_ms: float | None
+) -> Write:
+    """The update completing the stored step ``done.seq`` with ``done`` (no row once it is closed)."""
+    assert done.state_after is not None
+    values = {
+        "where_participant": participant_id,
+        "where_seq": done.seq,
+        **{name: getattr(done, name) for name in _OUTCOME},
+        "counts_after": counts_of(plan, done.state_after),
+        "submitted_at": utc_now(),
+        "response_time_ms": response_time_ms,
+    }
+    return Write(_COMPLETE, values)
+
+
 def store_outcome(
     session: Session, participant_id: int, plan: BlockPlan, done: Played, response_time_ms: float | None
 ) -> bool:
     """Complete the stored step ``done.seq`` with ``done``; ``False`` if it is no longer open."""
-    assert done.state_after is not None
-    values = {name: getattr(done, name) for name in _OUTCOME}
-    stored = session.connection().execute(
-        _COMPLETE,
-        {
-            "where_participant": participant_id,
-            "where_seq": done.seq,
-            **values,
-            "counts_after": counts_of(plan, done.state_after),
-            "submitted_at": utc_now(),
-            "response_time_ms": response_time_ms,
-        },
-    )
-    return bool(stored.rowcount == 1)
+    write = outcome_write(participant_id, plan, done, response_time_ms)
+    return bool(session.connection().execute(write.statement, dict(write.values)).rowcount == 1)
 
 
 def next_in_block(plan: BlockPlan, done: Played) -> tuple[int, int, int] | None:

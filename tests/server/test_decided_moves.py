@@ -1,19 +1,24 @@
 """A step decided in a read-only transaction is stored only while the step is still open.
 
 The route decides a move from a snapshot (``flow.decide_move``) and stores it in a later write
-transaction (``flow.store_move``). Here two decisions race for one step, and a rejoin changes
-the token between deciding and storing: what is stored is what one sequential run would store.
+transaction (``Database.write_rows`` of ``flow.continuing_writes``). Here two decisions race for
+one step, and a rejoin changes the token between deciding and storing: what is stored is what
+one sequential run would store. The statements prepared for the driver are checked against
+what SQLAlchemy itself sends.
 """
 
 from pathlib import Path
 
+from sqlalchemy import event
+
 from server.api.deps import reading, writing
 from server.db.engine import Database
+from server.db.prepared import Compiler
 from server.definition.loader import load_study
 from server.schemas import JoinIn
 from server.services import flow, steps
-from server.services.context import touch
-from tests.server.helpers import database, write_study
+from server.services.context import touch_write
+from tests.server.helpers import database, migrated_url, write_study
 
 
 def _training(db: Database, folder: Path) -> tuple[str, list[int]]:
@@ -41,15 +46,11 @@ def test_of_two_moves_decided_for_one_step_only_the_first_stored_is_kept(tmp_pat
                 move = flow.decide_move(session, ctx, 0, action, 900.0)
                 assert move is not None and move.opened is not None
                 decided.append((ctx, move))
-        stored = []
-        for ctx, move in decided:
-            with db.write() as session:
-                assert touch(session, ctx.participant.id, token)
-                stored.append(flow.store_move(session, ctx, move))
+        stored = [db.write_rows(flow.continuing_writes(ctx, token, move)) for ctx, move in decided]
         with reading(db, token) as (session, ctx):
             rows = steps.block_steps(session, ctx.participant.id, ctx.participant.block_index)
     first = decided[0][1]
-    assert stored[0] is not None and stored[1] is None
+    assert stored == [True, False]
     assert first.opened is not None
     assert rows == [first.done, first.opened.step]
 
@@ -62,10 +63,34 @@ def test_a_move_decided_before_a_rejoin_is_not_stored_under_the_old_token(tmp_pa
         study = load_study(tmp_path / "study.toml")
         with db.write() as session:
             new_token, _ = flow.join(session, study, JoinIn(bot=True, prolific_pid="racer", study_id="s"))
-        with db.write() as session:
-            assert not touch(session, ctx.participant.id, token)
-            assert touch(session, ctx.participant.id, new_token)
+        assert move is not None
+        assert not db.write_rows(flow.continuing_writes(ctx, token, move))
+        assert db.write_rows([touch_write(ctx.participant.id, new_token)])
         with reading(db, new_token) as (session, again):
             rows = steps.block_steps(session, again.participant.id, again.participant.block_index)
-    assert move is not None and new_token != token
+    assert new_token != token
     assert [row.human_action for row in rows] == [None]
+
+
+def test_a_move_prepared_for_the_driver_sends_it_what_sqlalchemy_itself_sends(tmp_path):
+    with database(migrated_url(tmp_path)) as db:
+        token, legal = _training(db, tmp_path)
+        with reading(db, token) as (session, ctx):
+            move = flow.decide_move(session, ctx, 0, legal[0], 900.0)
+        assert move is not None
+        writes = flow.continuing_writes(ctx, token, move)
+        sent = []
+
+        def capture(_connection, _cursor, sql, parameters, _context, _many) -> None:
+            if not sql.startswith("BEGIN"):
+                sent.append((sql, tuple(parameters)))
+
+        event.listen(db.engine, "before_cursor_execute", capture)
+        with db.engine.connect() as connection, connection.begin() as transaction:
+            for write in writes:
+                connection.execute(write.statement, dict(write.values))
+            transaction.rollback()
+        event.remove(db.engine, "before_cursor_execute", capture)
+    prepared = [Compiler(db.engine.dialect).prepare(write) for write in writes]
+    assert len(sent) == 3
+    assert sent == [(p.sql, p.parameters) for p in prepared]

@@ -13,9 +13,13 @@ from contextlib import closing
 from pathlib import Path
 
 import pytest
+from sqlalchemy import update
 
+from server.db.base import utc_now
 from server.db.engine import Database, create_db_engine, sync_wal, wal_file
 from server.db.migrate import upgrade
+from server.db.models import ExperimenterCredential
+from server.db.prepared import Write
 from server.services.experimenter import set_token
 
 
@@ -69,6 +73,27 @@ def test_a_write_flushes_its_log_once_after_the_gate_is_free_and_before_it_retur
             raise RuntimeError("the block fails")
         assert len(seen) == 1  # rolled back: nothing to flush
         assert tokens_readable_elsewhere() == 1
+    finally:
+        database.dispose()
+
+
+@pytest.mark.skipif(not Path("/proc/self/fd").exists(), reason="reads file names from /proc")
+def test_prepared_writes_flush_the_log_after_the_gate_is_free_and_only_when_kept(tmp_path, flushes):
+    path = tmp_path / "icpl.sqlite3"
+    url = f"sqlite:///{path}"
+    upgrade(url)
+    database = Database(create_db_engine(url))
+    seen, observe = flushes
+    observe[0] = lambda: _gate_is_free(tmp_path / "icpl.sqlite3.write-lock")
+    try:
+        with database.write() as session:
+            set_token(session, "a-token-of-the-experimenter")
+        seen.clear()
+        touch = update(ExperimenterCredential).values(created_at=utc_now())
+        assert database.write_rows([Write(touch, {})])
+        assert seen == [(str(path) + "-wal", True)]
+        assert not database.write_rows([Write(touch.where(ExperimenterCredential.id == -1), {})])
+        assert len(seen) == 1  # rolled back: nothing to flush
     finally:
         database.dispose()
 

@@ -28,7 +28,7 @@ from server.schemas import (
     SurveyIn,
 )
 from server.services import answers, events, flow, views
-from server.services.context import ParticipantContext, touch
+from server.services.context import ParticipantContext
 
 router = APIRouter(prefix="/api/participants", tags=["participants"])
 
@@ -91,8 +91,9 @@ async def step(token: Token, seq: Seq, request: StepIn, db: Db, turns: Turns) ->
 
     On SQLite, where every writer of every worker waits for one lock, the move (the outcome and
     the robot's next decision) is decided in a read-only transaction and stored in a short write
-    one. On PostgreSQL, where writers of different participants do not wait for each other, the
-    split would only add round trips, so the step is one write transaction with the participant
+    one, of statements prepared beforehand (``Database.write_rows``). On PostgreSQL, where
+    writers of different participants do not wait for each other, the split would only add
+    round trips, so the step is one write transaction with the participant
     row-locked: 100 bots at once on 8 workers went from 125-160 to 182-193 requests/s and from
     9.9-10.6 to 8.3-8.8 ms of machine CPU per request. A move that ends a block, a retry, or one
     that lost a race with another tab is always done wholly in one write transaction.
@@ -119,10 +120,7 @@ def _decided_then_stored(
         if move is None or move.opened is None:
             return None
         answer = _outcome(session, ctx, flow.Submitted(move.done, [*move.rows, move.opened.step]))
-    with db.write() as session:
-        current = touch(session, ctx.participant.id, token)  # False once a rejoin changed it
-        stored = flow.store_move(session, ctx, move) if current else None
-    return answer if stored is not None else None
+    return answer if db.write_rows(flow.continuing_writes(ctx, token, move)) else None
 
 
 def _outcome(session: Session, ctx: ParticipantContext, stored: flow.Submitted) -> StepOutcome:

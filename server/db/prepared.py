@@ -1,0 +1,125 @@
+"""Writes that change one row each, compiled and converted for the driver before the write lock.
+
+A decided step (record the participant's activity, complete the open step, open the next) is
+most of what the server writes. Through a ``Session`` it held SQLite's single write lock for
+0.90 ms of CPU, nearly all of it outside the driver (SQLAlchemy's work per statement and the
+conversion of the values). Here each statement is
+compiled once per dialect and its values are converted by the column types' own bind
+processors (the very JSON and timestamp text SQLAlchemy sends) before the lock is taken, so
+inside it only the driver runs (``BEGIN``, the statements, the commit): 0.095 ms of CPU.
+(Thread CPU while the lock was held, 30 bot participants played in-process through the route
+handlers.)
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy import Dialect
+from sqlalchemy.exc import DBAPIError
+from sqlalchemy.sql.compiler import SQLCompiler
+from sqlalchemy.sql.dml import UpdateBase
+
+
+@dataclass(frozen=True)
+class Write:
+    """An ``UPDATE``, or an ``INSERT`` of one row (no ``ON CONFLICT``), expected to change exactly one row."""
+
+    statement: UpdateBase
+    values: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A write as the driver takes it: the SQL text and its converted positional parameters."""
+
+    sql: str
+    parameters: tuple[Any, ...]
+
+
+@dataclass(frozen=True)
+class _Compiled:
+    statement: UpdateBase  # kept so that the id it is cached under is not reused
+    sql: str
+    names: tuple[str, ...]
+    processors: tuple[Callable[[Any], Any] | None, ...]
+    compiled: SQLCompiler
+
+
+class Compiler:
+    """Statements compiled once for ``dialect`` (one with positional parameters, such as SQLite's)."""
+
+    def __init__(self, dialect: Dialect) -> None:
+        if not dialect.positional:
+            raise ValueError(f"prepared writes need a positional parameter style, not {dialect.paramstyle}")
+        self._dialect = dialect
+        self._cache: dict[tuple[int, tuple[str, ...]], _Compiled] = {}
+        self._lock = threading.Lock()
+
+    def prepare(self, write: Write) -> Prepared:
+        """``write`` compiled (once per statement and set of value names) with its values converted.
+
+        A value the statement needs and ``write`` lacks is a ``ValueError``: SQLAlchemy would fill a
+        column default in at execution, which a prepared write cannot do.
+        """
+        entry = self._compiled(write.statement, tuple(sorted(write.values)))
+        values = entry.compiled.construct_params(dict(write.values))
+        parameters = tuple(
+            values[name] if process is None else process(values[name])
+            for name, process in zip(entry.names, entry.processors, strict=True)
+        )
+        return Prepared(entry.sql, parameters)
+
+    def _compiled(self, statement: UpdateBase, keys: tuple[str, ...]) -> _Compiled:
+        key = (id(statement), keys)
+        entry = self._cache.get(key)
+        if entry is None:
+            entry = self._compile(statement, keys)
+            with self._lock:
+                self._cache[key] = entry
+        return entry
+
+    def _compile(self, statement: UpdateBase, keys: tuple[str, ...]) -> _Compiled:
+        compiled = statement.compile(dialect=self._dialect, column_keys=list(keys))
+        assert isinstance(compiled, SQLCompiler) and compiled.positiontup is not None
+        defaulted = {column.key for column in (*compiled.insert_prefetch, *compiled.update_prefetch)}
+        missing = sorted(defaulted - set(keys))
+        if missing:
+            raise ValueError(f"a prepared write needs every value; missing: {', '.join(missing)}")
+        if compiled.literal_execute_params or compiled.post_compile_params:
+            raise ValueError("a prepared write cannot expand parameters when it runs")
+        names = tuple(compiled.positiontup)
+        types = (compiled.binds[name].type.dialect_impl(self._dialect) for name in names)
+        processors = tuple(kind.bind_processor(self._dialect) for kind in types)
+        return _Compiled(statement, compiled.string, names, processors, compiled)
+
+
+def run_in_one_transaction(
+    connection: Any, prepared: Sequence[Prepared], dbapi_error: type[Exception]
+) -> bool:
+    """Run ``prepared`` in order in one SQLite write transaction on a driver ``connection``.
+
+    Commits when every statement changed exactly one row; otherwise rolls back and returns
+    ``False``. A driver error rolls back and is raised as SQLAlchemy's wrapper of it (so a locked
+    database is an ``OperationalError`` and a violated constraint an ``IntegrityError``, as elsewhere).
+    """
+    cursor = connection.cursor()
+    sql, parameters = "BEGIN IMMEDIATE", ()
+    try:
+        cursor.execute(sql)
+        for sql, parameters in ((p.sql, p.parameters) for p in prepared):
+            if cursor.execute(sql, parameters).rowcount != 1:
+                cursor.execute("ROLLBACK")
+                return False
+        sql, parameters = "COMMIT", ()
+        cursor.execute(sql)
+        return True
+    except dbapi_error as error:
+        if connection.in_transaction:
+            connection.rollback()
+        raise DBAPIError.instance(sql, parameters, error, dbapi_error) from error
+    finally:
+        cursor.close()

@@ -1,0 +1,102 @@
+"""``Database.write_rows``: writes that change one row each, all kept or none, on both backends.
+
+On SQLite they run as statements prepared before the write gate (``server/db/prepared.py``);
+the driver's errors must still reach the API as SQLAlchemy's (a 409 for a conflict, a 503 for
+a locked database), and a failed write must leave the connection fit for the next one.
+"""
+
+import sqlite3
+from contextlib import closing, contextmanager
+from datetime import UTC, datetime
+
+import pytest
+from sqlalchemy import JSON, Column, Integer, MetaData, String, Table, bindparam, insert, select, update
+from sqlalchemy.dialects.sqlite.pysqlite import SQLiteDialect_pysqlite
+from sqlalchemy.exc import IntegrityError, OperationalError
+
+from server.db.base import UtcDateTime, utc_now
+from server.db.engine import Database, create_db_engine
+from server.db.prepared import Compiler, Write
+
+_METADATA = MetaData()
+_COUNTERS = Table(
+    "test_counters",
+    _METADATA,
+    Column("id", Integer, primary_key=True),
+    Column("name", String(20), unique=True),
+    Column("value", Integer),
+    Column("note", JSON),
+    Column("at", UtcDateTime, default=utc_now),
+)
+_ADD = insert(_COUNTERS)
+_SET = update(_COUNTERS).where(_COUNTERS.c.name == bindparam("where_name")).values(value=bindparam("new"))
+_STAMP = datetime(2026, 12, 13, 17, 0, tzinfo=UTC)
+
+
+def _add(name: str) -> Write:
+    return Write(_ADD, {"name": name, "value": 0, "note": [1.5, None], "at": _STAMP})
+
+
+def _set(name: str, value: int) -> Write:
+    return Write(_SET, {"where_name": name, "new": value})
+
+
+@contextmanager
+def _counters(url: str, **options):
+    database = Database(create_db_engine(url, **options))
+    _METADATA.create_all(database.engine)
+    try:
+        assert database.write_rows([_add("a")])
+        yield database
+    finally:
+        _METADATA.drop_all(database.engine)
+        database.dispose()
+
+
+def _values(database: Database) -> dict[str, int]:
+    with database.read() as session:
+        return {name: value for name, value in session.execute(select(_COUNTERS.c.name, _COUNTERS.c.value))}
+
+
+def test_the_writes_are_kept_only_if_each_changes_one_row(database_url):
+    with _counters(database_url) as database:
+        assert not database.write_rows([_set("a", 1), _set("nobody", 1)])
+        assert _values(database) == {"a": 0}
+        assert database.write_rows([_set("a", 2), _add("b")])
+        assert _values(database) == {"a": 2, "b": 0}
+        with database.read() as session:
+            query = select(_COUNTERS.c.note, _COUNTERS.c.at).where(_COUNTERS.c.name == "b")
+            note, at = session.execute(query).one()
+        assert (note, at) == ([1.5, None], _STAMP)
+
+
+def test_a_violated_constraint_is_an_integrity_error_and_writes_nothing(database_url):
+    with _counters(database_url) as database:
+        with pytest.raises(IntegrityError):
+            database.write_rows([_set("a", 1), _add("a")])
+        assert _values(database) == {"a": 0}
+        assert database.write_rows([_set("a", 3)])  # the connection was left out of any transaction
+        assert _values(database) == {"a": 3}
+
+
+def test_a_file_another_program_is_writing_is_an_operational_error_until_it_is_done(tmp_path):
+    path = tmp_path / "counters.sqlite3"
+    with _counters(f"sqlite:///{path}", busy_timeout_ms=50) as database:
+        with closing(sqlite3.connect(path, isolation_level=None)) as other:
+            other.execute("BEGIN IMMEDIATE")
+            with pytest.raises(OperationalError, match="locked"):
+                database.write_rows([_set("a", 1)])
+            other.execute("ROLLBACK")
+        assert database.write_rows([_set("a", 4)])
+        assert _values(database) == {"a": 4}
+
+
+def test_a_value_left_to_a_column_default_is_refused():
+    compiler = Compiler(SQLiteDialect_pysqlite())
+    with pytest.raises(ValueError, match="missing: at"):
+        compiler.prepare(Write(_ADD, {"name": "c", "value": 0, "note": None}))
+
+
+def test_a_driver_with_named_parameters_is_refused():
+    with pytest.raises(ValueError, match="positional parameter style, not named"):
+        Compiler(SQLiteDialect_pysqlite(paramstyle="named"))
