@@ -21,7 +21,7 @@ from server.definition.loader import LoadedStudy
 from server.schemas import JoinIn
 from server.services import steps
 from server.services.assignment import individual_rewards, partner_order
-from server.services.context import ParticipantContext, plans_for, store_study, token_hash, touch_write
+from server.services.context import ParticipantContext, store_study, token_hash, touch_write
 from server.services.errors import ConflictError
 from server.services.events import log_join, set_stage
 from server.services.games import block_seed, optimum
@@ -30,12 +30,13 @@ STAGES = ("consent", "instructions", "training", "play", "survey", "questionnair
 """The stages in the order a participant passes them (``declined`` ends the flow early)."""
 
 
-def join(session: Session, study: LoadedStudy, request: JoinIn) -> tuple[str, ParticipantContext]:
+def join(session: Session, study: LoadedStudy, request: JoinIn) -> str:
     """A new participant (or, for a known PROLIFIC_PID and STUDY_ID, the same one under a new token).
 
     Joining again with the same recruitment identifiers continues the same participant (the old
     link stops working), so a lost reply or a second click does not create a duplicate. The
-    token is returned once; only its hash is stored.
+    token is returned once; only its hash is stored. The participant's games are not built
+    here: on SQLite this transaction holds every worker's write gate.
     """
     store_study(session, study)
     token = secrets.token_urlsafe(24)
@@ -52,7 +53,7 @@ def join(session: Session, study: LoadedStudy, request: JoinIn) -> tuple[str, Pa
         if known is not None:
             known.token_hash = token_hash(token)
             known.active_at = utc_now()
-            return token, ParticipantContext(known, study, plans_for(known, study))
+            return token
     seed = secrets.randbits(62)
     human, robot = individual_rewards(study.definition, seed)
     row, order = partner_order(study.definition, session, study.hash, np.random.default_rng(seed))
@@ -77,7 +78,7 @@ def join(session: Session, study: LoadedStudy, request: JoinIn) -> tuple[str, Pa
     session.add(participant)
     session.flush()
     log_join(session, participant)
-    return token, ParticipantContext(participant, study, plans_for(participant, study))
+    return token
 
 
 def _reached(participant: Participant, stage: str) -> bool:

@@ -24,7 +24,7 @@ from tests.server.helpers import database, migrated_url, write_study
 def _training(db: Database, folder: Path) -> tuple[str, list[int]]:
     study = load_study(write_study(folder))
     with db.write() as session:
-        token, _ = flow.join(session, study, JoinIn(bot=True, prolific_pid="racer", study_id="s"))
+        token = flow.join(session, study, JoinIn(bot=True, prolific_pid="racer", study_id="s"))
     with writing(db, token) as (session, ctx):
         flow.consent(session, ctx, True)
     with writing(db, token) as (session, ctx):
@@ -62,7 +62,7 @@ def test_a_move_decided_before_a_rejoin_is_not_stored_under_the_old_token(tmp_pa
             move = flow.decide_move(session, ctx, 0, legal[0], 900.0)
         study = load_study(tmp_path / "study.toml")
         with db.write() as session:
-            new_token, _ = flow.join(session, study, JoinIn(bot=True, prolific_pid="racer", study_id="s"))
+            new_token = flow.join(session, study, JoinIn(bot=True, prolific_pid="racer", study_id="s"))
         assert move is not None
         assert not db.write_rows(flow.continuing_writes(ctx, token, move))
         assert db.write_rows([touch_write(ctx.participant.id, new_token)])

@@ -52,11 +52,16 @@ async def _act(
 
 @router.post("", status_code=201, response_model=JoinedView, responses=responses(413, 422, 503))
 async def join(request: JoinIn, study: CurrentStudy, db: Db, turns: Turns) -> JoinedView:
-    """Join the study; the answer carries the participant's token (their only key)."""
+    """Join the study; the answer carries the participant's token (their only key).
+
+    The view is read after the join is stored, so that the participant's games are built
+    outside the write transaction (on SQLite, outside every worker's write gate).
+    """
 
     def work() -> JoinedView:
         with db.write() as session:
-            token, ctx = flow.join(session, study, request)
+            token = flow.join(session, study, request)
+        with reading(db, token) as (session, ctx):
             return JoinedView(token=token, url=f"/p/{token}", view=views.participant_view(session, ctx))
 
     return await turns.run(work)
