@@ -3,12 +3,11 @@
 A decided step (record the participant's activity, complete the open step, open the next) is
 most of what the server writes. Through a ``Session`` it held SQLite's single write lock for
 0.90 ms of CPU, nearly all of it outside the driver (SQLAlchemy's work per statement and the
-conversion of the values). Here each statement is
-compiled once per dialect and its values are converted by the column types' own bind
-processors (the very JSON and timestamp text SQLAlchemy sends) before the lock is taken, so
-inside it only the driver runs (``BEGIN``, the statements, the commit): 0.095 ms of CPU.
-(Thread CPU while the lock was held, 30 bot participants played in-process through the route
-handlers.)
+conversion of the values). Here each statement is compiled once per dialect and its values are
+converted by the column types' own bind processors (the very JSON and timestamp text
+SQLAlchemy sends) before the lock is taken, so inside it only the driver runs (``BEGIN``, the
+statements, the commit): 0.095 ms of CPU. (Thread CPU while the lock was held, 30 bot
+participants played in-process through the route handlers.)
 """
 
 from __future__ import annotations
@@ -50,7 +49,11 @@ class _Compiled:
 
 
 class Compiler:
-    """Statements compiled once for ``dialect`` (one with positional parameters, such as SQLite's)."""
+    """Statements compiled once for ``dialect`` (one with positional parameters, such as SQLite's).
+
+    A statement is cached under its identity, so statements are meant to be built once (module
+    constants), as the server's are; one built per call would add an entry each time.
+    """
 
     def __init__(self, dialect: Dialect) -> None:
         if not dialect.positional:
