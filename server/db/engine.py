@@ -31,7 +31,7 @@ from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import Engine, Insert, create_engine, event
+from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import URL, Connection, make_url
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -192,26 +192,18 @@ class Database:
         sync_wal(self._wal)
 
     def write_rows(self, writes: Sequence[Write]) -> bool:
-        """``writes`` in order in one write transaction, each to change exactly one row.
+        """SQLite: ``writes`` in order in one write transaction, each to change exactly one row.
 
-        ``False``, with nothing written, when one of them changes none (or more). On SQLite the
-        statements are compiled and their values converted before the write gate, and only the
-        driver runs inside it (``server.db.prepared``); elsewhere they run on a Core connection.
+        ``False``, with nothing written, when one of them changes none (or more). The statements
+        are compiled and their values converted before the write gate, and only the driver runs
+        inside it (``server.db.prepared``). Other databases need no such shortcut (there the step
+        route writes in one transaction), so they are refused with a ``ValueError``.
         """
-        if self._compiler is None:
-            with self.engine.connect() as connection, connection.begin() as transaction:
-                for write in writes:
-                    result = connection.execute(write.statement, dict(write.values))
-                    # An INSERT of one row adds it or raises; on PostgreSQL it returns the new key
-                    # instead of a rowcount.
-                    if not isinstance(write.statement, Insert) and result.rowcount != 1:
-                        transaction.rollback()
-                        return False
-            return True
+        if self._compiler is None or self._gate is None:
+            raise ValueError(f"write_rows is for SQLite, not {self.engine.dialect.name}")
         prepared = [self._compiler.prepare(write) for write in writes]
         raw = self.engine.raw_connection()
         try:
-            assert self._gate is not None
             with self._gate.held():
                 stored = run_in_one_transaction(raw.driver_connection, prepared, self._dbapi_error)
         finally:

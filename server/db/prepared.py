@@ -12,7 +12,8 @@ participants played in-process through the route handlers.)
 
 from __future__ import annotations
 
-import threading
+import contextlib
+import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -41,7 +42,6 @@ class Prepared:
 
 @dataclass(frozen=True)
 class _Compiled:
-    statement: UpdateBase  # kept so that the id it is cached under is not reused
     sql: str
     names: tuple[str, ...]
     processors: tuple[Callable[[Any], Any] | None, ...]
@@ -51,16 +51,17 @@ class _Compiled:
 class Compiler:
     """Statements compiled once for ``dialect`` (one with positional parameters, such as SQLite's).
 
-    A statement is cached under its identity, so statements are meant to be built once (module
-    constants), as the server's are; one built per call would add an entry each time.
+    A statement's compiled forms live as long as the statement does: build statements once
+    (module constants), as the server does, or each is compiled again.
     """
 
     def __init__(self, dialect: Dialect) -> None:
         if not dialect.positional:
             raise ValueError(f"prepared writes need a positional parameter style, not {dialect.paramstyle}")
         self._dialect = dialect
-        self._cache: dict[tuple[int, tuple[str, ...]], _Compiled] = {}
-        self._lock = threading.Lock()
+        self._cache: weakref.WeakKeyDictionary[UpdateBase, dict[tuple[str, ...], _Compiled]] = (
+            weakref.WeakKeyDictionary()
+        )
 
     def prepare(self, write: Write) -> Prepared:
         """``write`` compiled (once per statement and set of value names) with its values converted.
@@ -77,13 +78,10 @@ class Compiler:
         return Prepared(entry.sql, parameters)
 
     def _compiled(self, statement: UpdateBase, keys: tuple[str, ...]) -> _Compiled:
-        key = (id(statement), keys)
-        entry = self._cache.get(key)
-        if entry is None:
-            entry = self._compile(statement, keys)
-            with self._lock:
-                self._cache[key] = entry
-        return entry
+        forms = self._cache.setdefault(statement, {})
+        if keys not in forms:
+            forms[keys] = self._compile(statement, keys)
+        return forms[keys]
 
     def _compile(self, statement: UpdateBase, keys: tuple[str, ...]) -> _Compiled:
         compiled = statement.compile(dialect=self._dialect, column_keys=list(keys))
@@ -97,7 +95,7 @@ class Compiler:
         names = tuple(compiled.positiontup)
         types = (compiled.binds[name].type.dialect_impl(self._dialect) for name in names)
         processors = tuple(kind.bind_processor(self._dialect) for kind in types)
-        return _Compiled(statement, compiled.string, names, processors, compiled)
+        return _Compiled(compiled.string, names, processors, compiled)
 
 
 def run_in_one_transaction(
@@ -106,8 +104,9 @@ def run_in_one_transaction(
     """Run ``prepared`` in order in one SQLite write transaction on a driver ``connection``.
 
     Commits when every statement changed exactly one row; otherwise rolls back and returns
-    ``False``. A driver error rolls back and is raised as SQLAlchemy's wrapper of it (so a locked
-    database is an ``OperationalError`` and a violated constraint an ``IntegrityError``, as elsewhere).
+    ``False``. Any error rolls back before it leaves (the write lock passes on with nothing
+    pending); a driver error is raised as SQLAlchemy's wrapper of it (so a locked database is an
+    ``OperationalError`` and a violated constraint an ``IntegrityError``, as elsewhere).
     """
     cursor = connection.cursor()
     sql, parameters = "BEGIN IMMEDIATE", ()
@@ -115,14 +114,24 @@ def run_in_one_transaction(
         cursor.execute(sql)
         for sql, parameters in ((p.sql, p.parameters) for p in prepared):
             if cursor.execute(sql, parameters).rowcount != 1:
-                cursor.execute("ROLLBACK")
+                sql, parameters = "ROLLBACK", ()
+                cursor.execute(sql)
                 return False
         sql, parameters = "COMMIT", ()
         cursor.execute(sql)
         return True
     except dbapi_error as error:
-        if connection.in_transaction:
-            connection.rollback()
+        _roll_back(connection, dbapi_error)
         raise DBAPIError.instance(sql, parameters, error, dbapi_error) from error
+    except BaseException:
+        _roll_back(connection, dbapi_error)
+        raise
     finally:
         cursor.close()
+
+
+def _roll_back(connection: Any, dbapi_error: type[Exception]) -> None:
+    # A failed rollback leaves the error that caused it to be raised; the pool rolls back again.
+    with contextlib.suppress(dbapi_error):
+        if connection.in_transaction:
+            connection.rollback()

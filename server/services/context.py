@@ -76,6 +76,7 @@ def _plans(
 
 
 _BY_TOKEN = select(Participant).where(Participant.token_hash == bindparam("token_hash"))
+_BY_ID = select(Participant).where(Participant.id == bindparam("participant"))
 _BY_TOKEN_TO_WRITE = _BY_TOKEN.with_for_update()
 _PARTICIPANTS = Participant.metadata.tables[Participant.__tablename__]
 _TOUCH = (
@@ -93,6 +94,15 @@ def load_participant(session: Session, token: str, *, for_update: bool) -> Parti
         raise NotFoundError("unknown participant token")
     if for_update:
         participant.active_at = utc_now()
+    return _context(session, participant)
+
+
+def joined_participant(session: Session, participant_id: int) -> ParticipantContext:
+    """The participant ``participant_id``, just joined (by id: a rejoin may have changed the token)."""
+    return _context(session, session.execute(_BY_ID, {"participant": participant_id}).scalar_one())
+
+
+def _context(session: Session, participant: Participant) -> ParticipantContext:
     study = study_version(session, participant.study_hash)
     return ParticipantContext(participant, study, plans_for(participant, study))
 

@@ -30,13 +30,21 @@ STAGES = ("consent", "instructions", "training", "play", "survey", "questionnair
 """The stages in the order a participant passes them (``declined`` ends the flow early)."""
 
 
-def join(session: Session, study: LoadedStudy, request: JoinIn) -> str:
+@dataclass(frozen=True)
+class Joined:
+    """A join's answer: the participant's token (given once; only its hash is stored) and their id."""
+
+    token: str
+    participant_id: int
+
+
+def join(session: Session, study: LoadedStudy, request: JoinIn) -> Joined:
     """A new participant (or, for a known PROLIFIC_PID and STUDY_ID, the same one under a new token).
 
     Joining again with the same recruitment identifiers continues the same participant (the old
     link stops working), so a lost reply or a second click does not create a duplicate. The
-    token is returned once; only its hash is stored. The participant's games are not built
-    here: on SQLite this transaction holds every worker's write gate.
+    participant's games are not built here: on SQLite this transaction holds every worker's
+    write gate.
     """
     store_study(session, study)
     token = secrets.token_urlsafe(24)
@@ -53,7 +61,7 @@ def join(session: Session, study: LoadedStudy, request: JoinIn) -> str:
         if known is not None:
             known.token_hash = token_hash(token)
             known.active_at = utc_now()
-            return token
+            return Joined(token, known.id)
     seed = secrets.randbits(62)
     human, robot = individual_rewards(study.definition, seed)
     row, order = partner_order(study.definition, session, study.hash, np.random.default_rng(seed))
@@ -78,7 +86,7 @@ def join(session: Session, study: LoadedStudy, request: JoinIn) -> str:
     session.add(participant)
     session.flush()
     log_join(session, participant)
-    return token
+    return Joined(token, participant.id)
 
 
 def _reached(participant: Participant, stage: str) -> bool:

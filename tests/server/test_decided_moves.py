@@ -1,6 +1,6 @@
 """A step decided in a read-only transaction is stored only while the step is still open.
 
-The route decides a move from a snapshot (``flow.decide_move``) and stores it in a later write
+On SQLite the route decides a move from a snapshot (``flow.decide_move``) and stores it in a later write
 transaction (``Database.write_rows`` of ``flow.continuing_writes``). Here two decisions race for
 one step, and a rejoin changes the token between deciding and storing: what is stored is what
 one sequential run would store. The statements prepared for the driver are checked against
@@ -24,7 +24,7 @@ from tests.server.helpers import database, migrated_url, write_study
 def _training(db: Database, folder: Path) -> tuple[str, list[int]]:
     study = load_study(write_study(folder))
     with db.write() as session:
-        token = flow.join(session, study, JoinIn(bot=True, prolific_pid="racer", study_id="s"))
+        token = flow.join(session, study, JoinIn(bot=True, prolific_pid="racer", study_id="s")).token
     with writing(db, token) as (session, ctx):
         flow.consent(session, ctx, True)
     with writing(db, token) as (session, ctx):
@@ -36,8 +36,8 @@ def _training(db: Database, folder: Path) -> tuple[str, list[int]]:
     return token, legal
 
 
-def test_of_two_moves_decided_for_one_step_only_the_first_stored_is_kept(tmp_path, database_url):
-    with database(database_url) as db:
+def test_of_two_moves_decided_for_one_step_only_the_first_stored_is_kept(tmp_path):
+    with database(migrated_url(tmp_path)) as db:
         token, legal = _training(db, tmp_path)
         assert len(legal) >= 2
         decided = []
@@ -55,14 +55,14 @@ def test_of_two_moves_decided_for_one_step_only_the_first_stored_is_kept(tmp_pat
     assert rows == [first.done, first.opened.step]
 
 
-def test_a_move_decided_before_a_rejoin_is_not_stored_under_the_old_token(tmp_path, database_url):
-    with database(database_url) as db:
+def test_a_move_decided_before_a_rejoin_is_not_stored_under_the_old_token(tmp_path):
+    with database(migrated_url(tmp_path)) as db:
         token, legal = _training(db, tmp_path)
         with reading(db, token) as (session, ctx):
             move = flow.decide_move(session, ctx, 0, legal[0], 900.0)
         study = load_study(tmp_path / "study.toml")
         with db.write() as session:
-            new_token = flow.join(session, study, JoinIn(bot=True, prolific_pid="racer", study_id="s"))
+            new_token = flow.join(session, study, JoinIn(bot=True, prolific_pid="racer", study_id="s")).token
         assert move is not None
         assert not db.write_rows(flow.continuing_writes(ctx, token, move))
         assert db.write_rows([touch_write(ctx.participant.id, new_token)])

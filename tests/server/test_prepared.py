@@ -1,8 +1,8 @@
-"""``Database.write_rows``: writes that change one row each, all kept or none, on both backends.
+"""``Database.write_rows``: SQLite writes that change one row each, all kept or none.
 
-On SQLite they run as statements prepared before the write gate (``server/db/prepared.py``);
-the driver's errors must still reach the API as SQLAlchemy's (a 409 for a conflict, a 503 for
-a locked database), and a failed write must leave the connection fit for the next one.
+They run as statements prepared before the write gate (``server/db/prepared.py``); the
+driver's errors must still reach the API as SQLAlchemy's (a 409 for a conflict, a 503 for a
+locked database), and a failed write must leave the connection fit for the next one.
 """
 
 import sqlite3
@@ -58,8 +58,8 @@ def _values(database: Database) -> dict[str, int]:
         return {name: value for name, value in session.execute(select(_COUNTERS.c.name, _COUNTERS.c.value))}
 
 
-def test_the_writes_are_kept_only_if_each_changes_one_row(database_url):
-    with _counters(database_url) as database:
+def test_the_writes_are_kept_only_if_each_changes_one_row(tmp_path):
+    with _counters(f"sqlite:///{tmp_path / 'counters.sqlite3'}") as database:
         assert not database.write_rows([_set("a", 1), _set("nobody", 1)])
         assert _values(database) == {"a": 0}
         assert database.write_rows([_set("a", 2), _add("b")])
@@ -70,8 +70,8 @@ def test_the_writes_are_kept_only_if_each_changes_one_row(database_url):
         assert (note, at) == ([1.5, None], _STAMP)
 
 
-def test_a_violated_constraint_is_an_integrity_error_and_writes_nothing(database_url):
-    with _counters(database_url) as database:
+def test_a_violated_constraint_is_an_integrity_error_and_writes_nothing(tmp_path):
+    with _counters(f"sqlite:///{tmp_path / 'counters.sqlite3'}") as database:
         with pytest.raises(IntegrityError):
             database.write_rows([_set("a", 1), _add("a")])
         assert _values(database) == {"a": 0}
@@ -95,6 +95,18 @@ def test_a_value_left_to_a_column_default_is_refused():
     compiler = Compiler(SQLiteDialect_pysqlite())
     with pytest.raises(ValueError, match="missing: at"):
         compiler.prepare(Write(_ADD, {"name": "c", "value": 0, "note": None}))
+
+
+def test_a_statement_that_expands_its_parameters_when_it_runs_is_refused():
+    names = update(_COUNTERS).where(_COUNTERS.c.name.in_(bindparam("names", expanding=True)))
+    with pytest.raises(ValueError, match="cannot expand"):
+        Compiler(SQLiteDialect_pysqlite()).prepare(Write(names.values(value=1), {"names": ["a"]}))
+
+
+def test_a_database_other_than_sqlite_is_refused():
+    database = Database(create_db_engine("postgresql+psycopg://icpl@127.0.0.1:1/icpl"))
+    with pytest.raises(ValueError, match="for SQLite, not postgresql"):
+        database.write_rows([_set("a", 1)])
 
 
 def test_a_driver_with_named_parameters_is_refused():

@@ -33,7 +33,7 @@ def join_link(
     """The participant link: joins the study and redirects to the participant's own page."""
     request = JoinIn(prolific_pid=PROLIFIC_PID, study_id=STUDY_ID, session_id=SESSION_ID)
     with db.write() as session:
-        token = flow.join(session, study, request)
+        token = flow.join(session, study, request).token
     return RedirectResponse(f"/p/{token}", status_code=303)
 
 
