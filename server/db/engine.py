@@ -13,11 +13,10 @@ one write lock of every worker. A SQLite file therefore commits with ``synchrono
 ``Database.write()`` (and ``write_rows()``) syncs the log itself (``sync_wal``) after the
 commit, once the lock has passed on, and before it returns, so no request answers before its
 data is on the disk, as with FULL. One flush covers every commit before it, and the next writer
-works meanwhile. What
-differs from FULL: until that flush returns (about 0.4 ms here, longer on a busy disk), another
-request can read a commit that a power cut would still undo (never one that a crash of the
-server would undo: the operating system keeps what was written). Migrations sync the log when
-they end. A database that is not a file in WAL mode keeps FULL.
+works meanwhile. What differs from FULL: until that flush returns (about 0.4 ms here, longer on
+a busy disk), another request can read a commit that a power cut would still undo (never one
+that a crash of the server would undo: the operating system keeps what was written).
+Migrations sync the log when they end. A database that is not a file in WAL mode keeps FULL.
 """
 
 from __future__ import annotations

@@ -13,7 +13,6 @@ participants played in-process through the route handlers.)
 from __future__ import annotations
 
 import contextlib
-import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -51,17 +50,15 @@ class _Compiled:
 class Compiler:
     """Statements compiled once for ``dialect`` (one with positional parameters, such as SQLite's).
 
-    A statement's compiled forms live as long as the statement does: build statements once
-    (module constants), as the server does, or each is compiled again.
+    Each statement object keeps its compiled forms for the compiler's life, so statements are
+    meant to be built once (module constants), as the server's are.
     """
 
     def __init__(self, dialect: Dialect) -> None:
         if not dialect.positional:
             raise ValueError(f"prepared writes need a positional parameter style, not {dialect.paramstyle}")
         self._dialect = dialect
-        self._cache: weakref.WeakKeyDictionary[UpdateBase, dict[tuple[str, ...], _Compiled]] = (
-            weakref.WeakKeyDictionary()
-        )
+        self._cache: dict[UpdateBase, dict[tuple[str, ...], _Compiled]] = {}
 
     def prepare(self, write: Write) -> Prepared:
         """``write`` compiled (once per statement and set of value names) with its values converted.

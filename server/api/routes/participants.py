@@ -104,9 +104,9 @@ async def step(token: Token, seq: Seq, request: StepIn, db: Db, turns: Turns) ->
     the robot's next decision) is decided in a read-only transaction and stored in a short write
     one, of statements prepared beforehand (``Database.write_rows``). On PostgreSQL, where
     writers of different participants do not wait for each other, the split would only add
-    round trips, so the step is one write transaction with the participant
-    row-locked: 100 bots at once on 8 workers went from 125-160 to 182-193 requests/s and from
-    9.9-10.6 to 8.3-8.8 ms of machine CPU per request. A move that ends a block, a retry, or one
+    round trips, so the step is one write transaction with the participant row-locked: 100 bots
+    at once on 8 workers went from 125-160 to 182-193 requests/s and from 9.9-10.6 to 8.3-8.8 ms
+    of machine CPU per request. A move that ends a block, a retry, or one
     that lost a race with another tab is always done wholly in one write transaction.
     """
 
