@@ -9,7 +9,8 @@ commit is already there for another connection to read.
 import fcntl
 import os
 import sqlite3
-from contextlib import closing
+from collections.abc import Iterator
+from contextlib import closing, contextmanager
 from pathlib import Path
 
 import pytest
@@ -34,6 +35,18 @@ def _gate_is_free(lock_file: Path) -> bool:
     return True
 
 
+@contextmanager
+def _migrated(path: Path) -> Iterator[Database]:
+    """The server's database over the SQLite file ``path``, migrated first."""
+    url = f"sqlite:///{path}"
+    upgrade(url)
+    database = Database(create_db_engine(url))
+    try:
+        yield database
+    finally:
+        database.dispose()
+
+
 @pytest.fixture
 def flushes(monkeypatch):
     """Every ``fdatasync`` made, as (the file's path, what ``observe`` saw then); the real flush runs."""
@@ -52,18 +65,16 @@ def flushes(monkeypatch):
 @pytest.mark.skipif(not Path("/proc/self/fd").exists(), reason="reads file names from /proc")
 def test_a_write_flushes_its_log_once_after_the_gate_is_free_and_before_it_returns(tmp_path, flushes):
     path = tmp_path / "icpl.sqlite3"
-    url = f"sqlite:///{path}"
-    upgrade(url)
-    database = Database(create_db_engine(url))
     seen, observe = flushes
-    seen.clear()
 
     def tokens_readable_elsewhere() -> int:
         with closing(sqlite3.connect(path)) as other:
             return int(other.execute("SELECT count(*) FROM experimenter_credentials").fetchone()[0])
 
-    observe[0] = lambda: (_gate_is_free(tmp_path / "icpl.sqlite3.write-lock"), tokens_readable_elsewhere())
-    try:
+    with _migrated(path) as database:
+        seen.clear()
+        lock = tmp_path / "icpl.sqlite3.write-lock"
+        observe[0] = lambda: (_gate_is_free(lock), tokens_readable_elsewhere())
         with database.write() as session:
             set_token(session, "a-token-of-the-experimenter")
             assert seen == []  # nothing is flushed inside the transaction
@@ -73,19 +84,14 @@ def test_a_write_flushes_its_log_once_after_the_gate_is_free_and_before_it_retur
             raise RuntimeError("the block fails")
         assert len(seen) == 1  # rolled back: nothing to flush
         assert tokens_readable_elsewhere() == 1
-    finally:
-        database.dispose()
 
 
 @pytest.mark.skipif(not Path("/proc/self/fd").exists(), reason="reads file names from /proc")
 def test_prepared_writes_flush_the_log_after_the_gate_is_free_and_only_when_kept(tmp_path, flushes):
     path = tmp_path / "icpl.sqlite3"
-    url = f"sqlite:///{path}"
-    upgrade(url)
-    database = Database(create_db_engine(url))
     seen, observe = flushes
-    observe[0] = lambda: _gate_is_free(tmp_path / "icpl.sqlite3.write-lock")
-    try:
+    with _migrated(path) as database:
+        observe[0] = lambda: _gate_is_free(tmp_path / "icpl.sqlite3.write-lock")
         with database.write() as session:
             set_token(session, "a-token-of-the-experimenter")
         seen.clear()
@@ -94,8 +100,6 @@ def test_prepared_writes_flush_the_log_after_the_gate_is_free_and_only_when_kept
         assert seen == [(str(path) + "-wal", True)]
         assert not database.write_rows([Write(touch.where(ExperimenterCredential.id == -1), {})])
         assert len(seen) == 1  # rolled back: nothing to flush
-    finally:
-        database.dispose()
 
 
 def test_migrations_end_with_their_log_flushed_while_another_connection_keeps_it(tmp_path, flushes):
@@ -116,17 +120,12 @@ def test_a_database_named_through_a_symlink_flushes_the_log_beside_the_real_file
     real = tmp_path / "real"
     real.mkdir()
     (tmp_path / "icpl.sqlite3").symlink_to(real / "icpl.sqlite3")
-    url = f"sqlite:///{tmp_path / 'icpl.sqlite3'}"
-    upgrade(url)
-    database = Database(create_db_engine(url))
     seen, _ = flushes
-    try:
+    with _migrated(tmp_path / "icpl.sqlite3") as database:
         with database.write() as session:
             set_token(session, "a-token-of-the-experimenter")
         assert seen[-1][0] == str(real / "icpl.sqlite3-wal")
         assert not (tmp_path / "icpl.sqlite3-wal").exists()
-    finally:
-        database.dispose()
 
 
 def test_only_a_sqlite_file_has_a_log_to_flush(tmp_path):
