@@ -29,10 +29,15 @@ class StepRecord:
 
 @dataclass(frozen=True, eq=False)
 class RoundResult:
-    """The steps of one round and its undiscounted composite return."""
+    """The steps of one round, its undiscounted composite return and whether it reached its end.
+
+    ``ended`` is false for a round cut at the game's ``horizon`` in a state that is not terminal
+    (a *stalled* round: the team never finished the task).
+    """
 
     steps: tuple[StepRecord, ...]
     team_return: float
+    ended: bool
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,6 +74,19 @@ def fraction_of_optimal(team_return: float, optimum: float, *, offset: float = 0
     return max(0.0, team_return + offset) / (optimum + offset)
 
 
+def fraction_of_baseline_gap(team_return: float, optimum: float, baseline: float) -> float:
+    """``(R - B) / (R* - B)``: how much of the gap from a baseline's return ``B`` to the optimum is closed.
+
+    ``B`` is the return of a baseline robot (the one that always waits) with the same human in the
+    same round; 0 means "no better than the baseline", 1 "optimal", and a negative value a team
+    worse than the baseline (not clipped, unlike ``fraction_of_optimal``). No offset is needed. The
+    optimum must exceed the baseline; ``ValueError`` otherwise.
+    """
+    if not optimum > baseline:
+        raise ValueError(f"the optimum {optimum} must exceed the baseline's return {baseline}")
+    return (team_return - baseline) / (optimum - baseline)
+
+
 def play_round(
     game: ICPLGame,
     theta: int,
@@ -96,7 +114,7 @@ def play_round(
         robot_state = robot.observe(robot_state, step)
         human_state = human.observe(human_state, step)
         s = s_next
-    result = RoundResult(tuple(records), float(sum(r.reward for r in records)))
+    result = RoundResult(tuple(records), float(sum(r.reward for r in records)), bool(game.terminal[s]))
     return result, robot_state, human_state
 
 

@@ -50,12 +50,18 @@ def belief_expected_reward(game: ICPLGame, belief: FloatArray) -> FloatArray:
     return np.asarray(game.expected_known_reward + np.tensordot(belief, game.expected_human_reward, axes=1))
 
 
-def optimal_return(game: ICPLGame, theta: int) -> float:
+def optimal_return(game: ICPLGame, theta: int, *, robot_action: int | None = None) -> float:
     """The full-information optimum of one round: the best undiscounted composite return.
 
     This is the denominator of "% of optimal" (section 5): joint actions chosen with the true
-    ``θ^h`` known, from the initial state, over at most ``horizon`` steps.
+    ``θ^h`` known, from the initial state, over at most ``horizon`` steps. With ``robot_action``
+    the robot is held to that one action in every state (it must be available everywhere): the
+    best a team can do with, say, a robot that always waits.
     """
     reward = game.expected_composite_reward[theta]
+    if robot_action is not None:
+        if not (0 <= robot_action < game.n_robot_actions and game.available_robot[:, robot_action].all()):
+            raise ValueError(f"robot action {robot_action} is not available in every state")
+        reward = np.where(np.arange(game.n_robot_actions)[None, :, None] == robot_action, reward, -np.inf)
     Q = backward_induction(game, reward, gamma=1.0)
     return float(Q[0, game.initial_state].max())

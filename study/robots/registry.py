@@ -13,6 +13,7 @@ from study.robots.base import Robot
 from study.robots.bayesian import baisl, bal
 from study.robots.maxent import maxent
 from study.robots.pragped import pragped
+from study.robots.wait import always_wait
 
 RobotFactory = Callable[..., Robot[Any]]
 HumanFactory = Callable[..., Human[Any]]
@@ -23,6 +24,7 @@ ROBOTS: dict[str, RobotFactory] = {
     "pragped": pragped,
     "maxent": maxent,
     "bapl": bapl,
+    "wait": always_wait,
 }
 """Robot name -> factory ``(game, *, seed, **parameters) -> Robot``.
 
