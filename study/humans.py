@@ -219,8 +219,12 @@ def pedagogic_human(
     model_beta: float = 1.0,
     lookahead: int | None = DEFAULT_LOOKAHEAD,
     solution: PragPedSolution | None = None,
+    pedagogic_model: str = "conditioned",
 ) -> PedagogicHuman:
-    """A pedagogic human; ``model_beta`` and ``lookahead`` define its solution unless one is given."""
+    """A pedagogic human; ``model_beta``, ``lookahead`` and ``pedagogic_model`` define its solution.
+
+    They are ignored when a ``solution`` is given (share the Prag-Ped robot's).
+    """
     if solution is None:
-        solution = PragPedSolution(game, model_beta, lookahead)
+        solution = PragPedSolution(game, model_beta, lookahead, pedagogic_model)
     return PedagogicHuman(game, theta, beta, may_noop, solution, "pedagogic")

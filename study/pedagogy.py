@@ -21,6 +21,16 @@ Readings of the open points (see ``docs/science.md``):
   model the recursion is well defined: the human teaches a robot that reads its actions literally.
   The robot in the actual game (``study.robots.pragped``) and the pedagogic human's model of it update
   with the pedagogic policy, as the issue asks.
+- **Which human model the robot reads the human with** (``pedagogic_model``). The paper's Prag-Ped
+  human sees the robot's move, ``π_h(a_h | s, b, a_r, θ) ∝ exp(β Q(s, b, a_h, a_r; θ))``, while its
+  simulated pedagogic human cannot and "marginalizes out a^r", and the paper says that model "is the
+  one used in the Prag-Ped robot's likelihood function". ``"conditioned"`` (the default) is the
+  first: the robot's prediction, its best response and its belief update read the human as
+  following its move. ``"marginal"`` reads the human everywhere (the recursion's expectation, the
+  literal model inside it, the robot's prediction and update) by the marginal policy
+  ``π_h(a_h | s, b, θ) ∝ exp(β mean_{a_r} Q(s, b, a_h, a_r; θ))`` over the robot actions available in
+  ``s``: the model the pedagogic human acts by. The pedagogic human shares the robot's solution, so
+  under either reading the robot's model and the simulated human are one and the same.
 - **Finite horizon, exact by default.** A node is ``(t, s, b)``; the belief reached after a sequence of
   joint actions is determined by it, so the recursion is a finite tree, solved with memoisation over
   equal ``(t, s, b)`` nodes. ``lookahead = k`` is the one approximation: below ``k`` levels of the tree
@@ -46,6 +56,9 @@ DEFAULT_LOOKAHEAD = 1
 BELIEF_KEY_DECIMALS = 12
 """Beliefs equal to this many decimals are the same tree node."""
 
+PEDAGOGIC_MODELS = ("conditioned", "marginal")
+"""How the solution reads the human: seeing the robot's move, or marginalising it (module docstring)."""
+
 
 @dataclass(frozen=True, eq=False)
 class PedagogicNode:
@@ -64,12 +77,35 @@ class PedagogicNode:
     value: FloatArray
 
 
+def robot_marginal(Q: FloatArray, available_robot: np.ndarray) -> FloatArray:
+    """``mean_{a_r} Q[..., s, a_r, a_h]`` over the robot actions available in ``s``, keeping the ``a_r`` axis.
+
+    ``available_robot[s, a_r]`` broadcasts against the last three axes ``[s, a_r, a_h]`` of ``Q``.
+    """
+    mask = available_robot[:, :, None]
+    total = np.where(mask, Q, 0.0).sum(axis=-2, keepdims=True)
+    return np.asarray(total / mask.sum(axis=-2, keepdims=True))
+
+
+def human_policy(
+    Q: FloatArray, available_robot: np.ndarray, available_human: np.ndarray, beta: float, model: str
+) -> FloatArray:
+    """The human model ``π_h[..., s, a_r, a_h]`` of a ``pedagogic_model`` reading of ``Q[..., s, a_r, a_h]``.
+
+    ``"conditioned"``: ``∝ exp(β Q(s, a_r, a_h))`` for each robot action. ``"marginal"``:
+    ``∝ exp(β mean_{a_r} Q(s, a_r, a_h))``, the same for every robot action.
+    """
+    values = Q if model == "conditioned" else robot_marginal(Q, available_robot)
+    return np.asarray(np.broadcast_to(boltzmann(values, available_human[:, None, :], beta), Q.shape))
+
+
 def _backup(
     Q: FloatArray,
     belief: FloatArray,
     available_robot: np.ndarray,
     available_human: np.ndarray,
     beta: float,
+    model: str,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The pedagogic policy, the robot's scores and the value from ``Q[b, θ, s, a_r, a_h]``.
 
@@ -78,13 +114,36 @@ def _backup(
     is a deterministic function of the node. Returns ``policy[b, θ, s, a_r, a_h]``,
     ``scores[b, s, a_r]`` and ``value[b, θ, s]``.
     """
-    policy = boltzmann(Q, available_human[:, None, :], beta)
+    policy = human_policy(Q, available_robot, available_human, beta, model)
     expected = (policy * Q).sum(axis=-1)
     scores = np.where(available_robot, np.einsum("bq,bqsa->bsa", belief, expected), -np.inf)
     best = scores >= scores.max(axis=-1, keepdims=True) - TIE_TOLERANCE
     weights = best / best.sum(axis=-1, keepdims=True)
     value = (weights[:, None] * expected).sum(axis=-1)
     return policy, scores, value
+
+
+def check_pedagogic_model(model: str) -> None:
+    """Raise ``ValueError`` unless ``model`` is one of ``PEDAGOGIC_MODELS``."""
+    if model not in PEDAGOGIC_MODELS:
+        raise ValueError(f"pedagogic_model must be one of {PEDAGOGIC_MODELS}, got {model!r}")
+
+
+def literal_likelihood(game: ICPLGame, beta: float, model: str) -> FloatArray:
+    """The literal model inside the recursion, ``[θ, t, s, a_r, a_h]``.
+
+    ``L(a_h | s, a_r, θ) ∝ exp(β Q*_θ(t, s, a_r, a_h))`` on the full-information joint ``Q*_θ``
+    (backward induction with the game's ``γ``), read by ``model`` as ``human_policy`` reads the
+    pedagogic ``Q``: conditioned on the robot action, or on its mean over the available ones.
+    """
+    Q = np.stack(
+        [
+            backward_induction(game, game.expected_composite_reward[q], gamma=game.gamma)
+            for q in range(game.n_hypotheses)
+        ]
+    )
+    Q = np.where(np.isfinite(Q), Q, 0.0)  # unavailable joint actions: never taken, any finite value
+    return human_policy(Q, game.available_robot, game.available_human, beta, model)
 
 
 def belief_key(belief: FloatArray) -> bytes:
@@ -101,11 +160,14 @@ class PragPedSolution:
         beta: the ``β`` of the pedagogic policy and of the literal model inside the recursion.
         lookahead: levels of the tree in which the belief follows the human's actions; ``None``
             (exact) follows it to the end of the round.
+        pedagogic_model: ``"conditioned"`` or ``"marginal"``, the human model of the whole
+            solution (module docstring).
     """
 
     game: ICPLGame
     beta: float = 1.0
     lookahead: int | None = None
+    pedagogic_model: str = "conditioned"
     _nodes: dict[tuple[int, int, bytes, int], PedagogicNode] = field(default_factory=dict, repr=False)
     _frozen: dict[bytes, FloatArray] = field(default_factory=dict, repr=False)
     _literal: list[FloatArray] = field(default_factory=list, repr=False)
@@ -114,20 +176,13 @@ class PragPedSolution:
         check_beta(self.beta, allow_infinite=False)
         if self.lookahead is not None and self.lookahead < 0:
             raise ValueError(f"lookahead must be None or non-negative, got {self.lookahead}")
+        check_pedagogic_model(self.pedagogic_model)
 
     @property
     def literal_likelihood(self) -> FloatArray:
-        """``L(a_h | s, a_r, θ)`` at step ``t`` as ``[θ, t, s, a_r, a_h]``."""
+        """``L(a_h | s, a_r, θ)`` at step ``t`` as ``[θ, t, s, a_r, a_h]`` (``literal_likelihood``)."""
         if not self._literal:
-            game = self.game
-            Q = np.stack(
-                [
-                    backward_induction(game, game.expected_composite_reward[q], gamma=game.gamma)
-                    for q in range(game.n_hypotheses)
-                ]
-            )
-            Q = np.where(np.isfinite(Q), Q, 0.0)  # unavailable robot actions: never taken, any finite value
-            self._literal.append(boltzmann(Q, game.available_human[None, None, :, None, :], self.beta))
+            self._literal.append(literal_likelihood(self.game, self.beta, self.pedagogic_model))
         return self._literal[0]
 
     def node(self, t: int, s: int, belief: FloatArray) -> PedagogicNode:
@@ -167,6 +222,7 @@ class PragPedSolution:
             game.available_robot[s][None],
             game.available_human[s][None],
             self.beta,
+            self.pedagogic_model,
         )
         node = PedagogicNode(Q=Q, policy=policy[0, :, 0], robot_scores=scores[0, 0], value=value[0, :, 0])
         self._nodes[key] = node
@@ -199,7 +255,9 @@ class PragPedSolution:
             # Σ_s' T[s, a_r, a_h, s'] V[b, θ, s'] as one matrix product, laid out [b, θ, s, a_r, a_h].
             continuation = (T @ V[t + 1].reshape(-1, S).T).reshape(S, A_r, A_h, len(batch), -1)
             Q = game.expected_composite_reward[None] + game.gamma * continuation.transpose(3, 4, 0, 1, 2)
-            _, _, V[t] = _backup(Q, batch, game.available_robot, game.available_human, self.beta)
+            _, _, V[t] = _backup(
+                Q, batch, game.available_robot, game.available_human, self.beta, self.pedagogic_model
+            )
             V[t][..., game.terminal] = 0.0
         for i, key in enumerate(missing):
             self._frozen[key] = V[:, i]

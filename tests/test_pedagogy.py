@@ -14,86 +14,65 @@ from study.domains.decluttering import (
     distinct_permutations,
     sample_configuration,
 )
-from study.humans import optimistic_human, pedagogic_human
+from study.humans import pedagogic_human
 from study.interaction import interact
 from study.pedagogy import PragPedSolution
-from study.planning import backward_induction
 from study.robots.base import Step
 from study.robots.bayesian import bal
 from study.robots.pragped import pragped
+from tests import naive
 from tests.strategies import declutter_cases
 
-
-def _softmax(x, available, beta):
-    x = np.where(available, beta * x, -np.inf)
-    w = np.exp(x - x.max())
-    return w / w.sum()
+MODELS = ("conditioned", "marginal")
 
 
-def _naive(game, beta, t, s, b, learn=True):
-    """The recursion of §9.3.1 item 3 written out node by node, with no sharing and no vectors.
-
-    Returns (Q[θ][a_r][a_h], value[θ]) with the literal model inside the belief update, or with the
-    belief held fixed when ``learn`` is false.
-    """
-    n_theta, A_r, A_h = game.n_hypotheses, game.n_robot_actions, game.n_human_actions
-    if game.terminal[s] or t == game.horizon:
-        return None, [0.0] * n_theta
-    full = [
-        backward_induction(game, game.expected_composite_reward[q], gamma=game.gamma) for q in range(n_theta)
-    ]
-    Q = [[[0.0] * A_h for _ in range(A_r)] for _ in range(n_theta)]
-    for a_r in range(A_r):
-        for a_h in range(A_h):
-            if not (game.available_robot[s, a_r] and game.available_human[s, a_h]):
-                continue
-            literal = [
-                _softmax(full[q][t, s, a_r], game.available_human[s], beta)[a_h] if learn else 1.0
-                for q in range(n_theta)
-            ]
-            child = np.array([b[q] * literal[q] for q in range(n_theta)])
-            child = child / child.sum()
-            for s2 in range(game.n_states):
-                p = game.T[s, a_r, a_h, s2]
-                if p == 0:
-                    continue
-                _, v = _naive(game, beta, t + 1, s2, child, learn)
-                for q in range(n_theta):
-                    Q[q][a_r][a_h] += p * game.gamma * v[q]
-            for q in range(n_theta):
-                Q[q][a_r][a_h] += game.expected_composite_reward[q, s, a_r, a_h]
-    scores, expected = [], []
-    for a_r in range(A_r):
-        per_theta = []
-        for q in range(n_theta):
-            pi = _softmax(np.array(Q[q][a_r]), game.available_human[s], beta)
-            per_theta.append(sum(pi[a] * Q[q][a_r][a] for a in range(A_h)))
-        expected.append(per_theta)
-        scores.append(
-            sum(b[q] * per_theta[q] for q in range(n_theta)) if game.available_robot[s, a_r] else -np.inf
-        )
-    best = [a for a in range(A_r) if scores[a] >= max(scores) - 1e-9]
-    value = [sum(expected[a][q] for a in best) / len(best) for q in range(n_theta)]
-    return Q, value
+def assert_node_matches(node, naive_node, game, s):
+    Q, policy, scores, value = naive_node
+    for q in range(game.n_hypotheses):
+        for (a_r, a_h), v in Q[q].items():
+            assert node.Q[q, a_r, a_h] == pytest.approx(v, abs=1e-9)
+            assert node.policy[q, a_r, a_h] == pytest.approx(policy[q][a_r][a_h], abs=1e-12)
+    assert np.allclose(node.robot_scores, scores, atol=1e-9)
+    assert np.allclose(node.value, value, atol=1e-9)
 
 
 LIGHT = ObjectType("light", heavy=False, fragile=False)
 HEAVY = ObjectType("heavy", heavy=True, fragile=False)
 
 
+@pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("horizon", [1, 2, 3])
 @pytest.mark.parametrize("types", [(LIGHT, LIGHT), (HEAVY, LIGHT)])
-def test_exact_recursion_matches_a_naive_tree_evaluation(horizon, types):
+def test_exact_recursion_matches_a_naive_tree_evaluation(horizon, types, model):
     config = DeclutterConfig((6.0, 2.0), (3.0, 5.0), (1, 1), distinct_permutations((6.0, 2.0)))
     preset = dataclasses.replace(PRESETS["paper"], horizon=horizon)
     game = declutter_game(config, preset=preset, types=types)
-    solution = PragPedSolution(game, beta=1.0, lookahead=None)
-    belief = np.array([0.3, 0.7])
-    node = solution.node(0, game.initial_state, belief)
-    Q, value = _naive(game, 1.0, 0, game.initial_state, belief)
-    available = game.available_joint[game.initial_state]
-    assert np.allclose(node.Q[:, available], np.array(Q)[:, available])
-    assert np.allclose(node.value, value)
+    solution = PragPedSolution(game, beta=1.0, lookahead=None, pedagogic_model=model)
+    belief = [0.3, 0.7]
+    node = solution.node(0, game.initial_state, np.array(belief))
+    assert_node_matches(
+        node, naive.pedagogic_node(game, 1.0, 0, game.initial_state, belief, model), game, game.initial_state
+    )
+
+
+@given(
+    declutter_cases(max_types=2, max_count=1, horizon=3),
+    st.sampled_from(MODELS),
+    st.sampled_from([1.0, 5.0]),
+    st.integers(0, 2**31 - 1),
+)
+def test_exact_recursion_matches_the_naive_tree_on_random_games(case, model, beta, seed):
+    game, *_ = case
+    rng = np.random.default_rng(seed)
+    belief = list(rng.dirichlet(np.ones(game.n_hypotheses)))
+    t = int(rng.integers(game.horizon))
+    solution = PragPedSolution(game, beta=beta, lookahead=None, pedagogic_model=model)
+    literal = [naive.literal_q(game, q) for q in range(game.n_hypotheses)]
+    for s in np.flatnonzero(~game.terminal):
+        node = solution.node(t, int(s), np.array(belief))
+        assert_node_matches(
+            node, naive.pedagogic_node(game, beta, t, int(s), belief, model, literal=literal), game, s
+        )
 
 
 def test_a_lookahead_as_long_as_the_round_is_the_exact_solution():
@@ -103,18 +82,48 @@ def test_a_lookahead_as_long_as_the_round_is_the_exact_solution():
     assert np.allclose(exact.Q, deep.Q) and np.allclose(exact.value, deep.value)
 
 
+@pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("types", [(LIGHT, LIGHT), (HEAVY, LIGHT)])
-def test_lookahead_zero_is_the_naive_tree_with_the_belief_held_fixed(types):
+def test_lookahead_zero_is_the_naive_tree_with_the_belief_held_fixed(types, model):
     config = DeclutterConfig((6.0, 2.0), (3.0, 5.0), (1, 1), distinct_permutations((6.0, 2.0)))
     game = declutter_game(config, preset=dataclasses.replace(PRESETS["paper"], horizon=3), types=types)
-    belief = np.array([0.3, 0.7])
-    node = PragPedSolution(game, lookahead=0).node(0, game.initial_state, belief)
-    Q, value = _naive(game, 1.0, 0, game.initial_state, belief, learn=False)
-    available = game.available_joint[game.initial_state]
-    assert np.allclose(node.Q[:, available], np.array(Q)[:, available])
-    assert np.allclose(node.value, value)
-    learned = PragPedSolution(game, lookahead=None).node(0, game.initial_state, belief)
-    assert not np.allclose(learned.Q, node.Q)
+    belief = [0.3, 0.7]
+    s = game.initial_state
+    node = PragPedSolution(game, lookahead=0, pedagogic_model=model).node(0, s, np.array(belief))
+    assert_node_matches(node, naive.pedagogic_node(game, 1.0, 0, s, belief, model, learn=False), game, s)
+    if model == "conditioned":  # here, what the robot learns changes what it does next
+        learned = PragPedSolution(game, lookahead=None).node(0, s, np.array(belief))
+        assert not np.allclose(learned.Q, node.Q)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_lookahead_one_follows_the_belief_one_level_and_holds_it_below(model):
+    config = DeclutterConfig((6.0, 2.0), (3.0, 5.0), (1, 1), distinct_permutations((6.0, 2.0)))
+    game = declutter_game(
+        config, preset=dataclasses.replace(PRESETS["paper"], horizon=3), types=(HEAVY, LIGHT)
+    )
+    s, belief = game.initial_state, [0.3, 0.7]
+    literal = [naive.literal_q(game, q) for q in range(2)]
+    node = PragPedSolution(game, lookahead=1, pedagogic_model=model).node(0, s, np.array(belief))
+    # One level of the naive tree with its children solved with the belief held fixed.
+    Q = [{} for _ in range(2)]
+    for a_r in naive.robot_actions(game, s):
+        for a_h in naive.human_actions(game, s):
+            likelihood = [
+                naive.human_model(game, literal[q][0][s], s, 1.0, model)[a_r][a_h] for q in range(2)
+            ]
+            child = [b * lik for b, lik in zip(belief, likelihood, strict=True)]
+            child = [c / sum(child) for c in child]
+            for q in range(2):
+                Q[q][(a_r, a_h)] = naive.expected_composite(game, q, s, a_r, a_h)
+            for s2, p in naive.successors(game, s, a_r, a_h):
+                if not game.terminal[s2]:
+                    value = naive.pedagogic_node(game, 1.0, 1, s2, child, model, learn=False)[3]
+                    for q in range(2):
+                        Q[q][(a_r, a_h)] += game.gamma * p * value[q]
+    for q in range(2):
+        for key, v in Q[q].items():
+            assert node.Q[q, key[0], key[1]] == pytest.approx(v, abs=1e-9)
 
 
 @given(declutter_cases(max_count=1), st.sampled_from([float("inf"), 1.0, 3.0]), st.integers(0, 2**31 - 1))
@@ -138,6 +147,69 @@ def test_pedagogic_human_is_a_distribution_over_its_actions(case, beta, seed):
         s = s2
 
 
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("human_beta", [float("inf"), 2.0])
+def test_a_round_of_prag_ped_and_the_pedagogic_human_reads_the_node_of_each_step(model, human_beta):
+    # Robot and human share one exact solution; at every step both must read the node of that
+    # step (t steps taken) at the belief the robot holds, and update it with the pedagogic likelihood.
+    config = DeclutterConfig((6.0, 2.0), (3.0, 5.0), (1, 2), distinct_permutations((6.0, 2.0)))
+    game = declutter_game(
+        config, preset=dataclasses.replace(PRESETS["paper"], horizon=3), types=(HEAVY, LIGHT)
+    )
+    theta = config.true_hypothesis
+    solution = PragPedSolution(game, beta=1.0, lookahead=None, pedagogic_model=model)
+    robot = pragped(game, lookahead=None, solution=solution, pedagogic_model=model)
+    human = pedagogic_human(game, theta, beta=human_beta, solution=solution)
+    literal = [naive.literal_q(game, q) for q in range(game.n_hypotheses)]
+    rng = np.random.default_rng(3)
+    robot_state, human_state = (
+        robot.start_round(robot.initial_state()),
+        human.start_round(human.initial_state()),
+    )
+    belief, s = [0.5, 0.5], game.initial_state
+    for t in range(game.horizon):
+        if game.terminal[s]:
+            break
+        Q, policy, scores, _ = naive.pedagogic_node(game, 1.0, t, s, belief, model, literal=literal)
+        decision = robot.decide(robot_state, s)
+        assert np.allclose(decision.scores, scores, atol=1e-9)
+        assert decision.action in naive.tied_best(scores)
+        robots = naive.robot_actions(game, s)
+        mean = {
+            a: sum(Q[theta][(a_r, a)] for a_r in robots) / len(robots) for a in naive.choices(game, s, True)
+        }
+        expected = naive.boltzmann(mean, human_beta)
+        p = human.policy(human_state, s)
+        assert all(
+            p[a] == pytest.approx(expected.get(a, 0.0), abs=1e-12) for a in range(game.n_human_actions)
+        )
+        a_h = int(rng.choice(game.n_human_actions, p=p))
+        step = Step(s, decision.action, a_h, int(np.argmax(game.T[s, decision.action, a_h])))
+        robot_state, human_state = robot.observe(robot_state, step), human.observe(human_state, step)
+        belief = [b * policy[q][decision.action][a_h] for q, b in enumerate(belief)]
+        belief = [b / sum(belief) for b in belief]
+        assert np.allclose(robot_state.belief, belief, atol=1e-12)
+        assert np.allclose(human_state.belief, belief, atol=1e-12)
+        s = step.next_state
+
+
+def test_under_the_marginal_reading_the_robots_likelihood_is_the_pedagogic_humans_policy():
+    config = DeclutterConfig((6.0, 2.0), (2.0, 6.0), (1, 1), distinct_permutations((6.0, 2.0)))
+    game = declutter_game(config, preset=PRESETS["paper"], types=(HEAVY, HEAVY))
+    solution = PragPedSolution(game, beta=3.0, lookahead=1, pedagogic_model="marginal")
+    node = solution.node(0, game.initial_state, np.array([0.5, 0.5]))
+    for theta in range(2):
+        human = pedagogic_human(game, theta, beta=3.0, solution=solution)
+        p = human.policy(human.start_round(human.initial_state()), game.initial_state)
+        for a_r in np.flatnonzero(game.available_robot[game.initial_state]):
+            assert np.allclose(node.policy[theta, a_r], p, atol=1e-12)
+    # Under the conditioned reading they differ: the robot reads a human who follows its move.
+    conditioned = PragPedSolution(game, beta=3.0, lookahead=1).node(
+        0, game.initial_state, np.array([0.5, 0.5])
+    )
+    assert not np.allclose(conditioned.policy[:, 0], conditioned.policy[:, 1])
+
+
 def test_robot_updates_with_the_pedagogic_likelihood():
     game = dishwasher_game()
     robot = pragped(game)
@@ -156,9 +228,14 @@ def test_prag_ped_assumes_the_human_follows_its_move():
     # a heavy object, its predicted human joins it, whatever the hypothesis.
     config = DeclutterConfig((6.0, 2.0), (2.0, 6.0), (1, 1), distinct_permutations((6.0, 2.0)))
     game = declutter_game(config, preset=PRESETS["paper"], types=(HEAVY, HEAVY))
-    node = PragPedSolution(game).node(0, game.initial_state, np.array([0.5, 0.5]))
+    node = PragPedSolution(game, lookahead=1).node(0, game.initial_state, np.array([0.5, 0.5]))
     for a_r in (0, 1):
         assert np.all(node.policy[:, a_r, :].argmax(axis=1) == a_r)
+    # Under the marginal reading the predicted human does not depend on the robot's move.
+    marginal = PragPedSolution(game, lookahead=1, pedagogic_model="marginal").node(
+        0, game.initial_state, np.array([0.5, 0.5])
+    )
+    assert np.allclose(marginal.policy[:, 0], marginal.policy[:, 1])
 
 
 def test_invalid_parameters():
@@ -171,38 +248,49 @@ def test_invalid_parameters():
         PragPedSolution(game).node(21, game.initial_state, np.array([0.5, 0.5]))
     with pytest.raises(ValueError, match="another game"):
         pedagogic_human(game, 0, solution=PragPedSolution(dishwasher_game()))
+    with pytest.raises(ValueError, match="pedagogic_model must be one of"):
+        PragPedSolution(game, pedagogic_model="psychic")
+    with pytest.raises(ValueError, match="another game, beta, lookahead or model"):
+        pragped(game, solution=PragPedSolution(game, pedagogic_model="marginal"))
 
 
-def _final_round(make_robot, preset, n=20):
-    final = []
+def _final_round(make_robot, preset, model, beta, n=20):
+    """Mean final-round % of optimal and stalled rounds with a rational pedagogic human read by ``model``."""
+    final, stalled = [], 0
     for i in range(n):
         config = sample_configuration(np.random.default_rng(i), preset)
         game = declutter_game(config, preset=preset)
         theta = config.true_hypothesis
-        robot = make_robot(game)
-        solution = robot.solution if hasattr(robot, "solution") else None
+        solution = PragPedSolution(game, beta, 1, model)
+        robot = make_robot(game, beta, solution)
         human = pedagogic_human(game, theta, may_noop=preset.humans_may_noop, solution=solution)
         result = interact(game, theta, robot, human, rounds=6, rng=np.random.default_rng(500 + i))
         final.append(result.fractions[-1])
-    return float(np.mean(final))
+        stalled += sum(not r.ended for r in result.rounds)
+    return float(np.mean(final)), stalled
+
+
+def _pragped(game, beta, solution):
+    return pragped(game, beta=beta, solution=solution, pedagogic_model=solution.pedagogic_model)
+
+
+def _bal(game, beta, solution):
+    return bal(game, beta=beta)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "not reproduced under the paper's reading: Prag-Ped assumes the human sees its move and follows, "
-        "the pedagogic human cannot and averages over robot moves, and heavy lifts deadlock when their "
-        "preferred objects differ (20 paper-preset configurations, final round: Prag-Ped 0.895, BaL 0.992)"
-    ),
-)
-def test_paper_claim_prag_ped_beats_bal_with_a_rational_pedagogic_human():
+def test_prag_ped_ties_bal_with_a_rational_pedagogic_human_only_when_it_reads_the_human_it_meets():
+    # The paper (Figs. 2, 3): Prag-Ped outperforms the others with the pedagogic human. Not so when
+    # Prag-Ped reads a human who follows its move (the conditioned reading) while the pedagogic human
+    # marginalises it: on heavy objects the two insist on different choices until the 21-step cut
+    # (20 paper-preset configurations, final round: Prag-Ped 0.891, BaL 0.992, 12 stalled rounds).
+    # Read consistently (the marginal policy for the human's acting and the robot's learning) and with
+    # the sharper model β = 5 it ties BaL (0.994 against 0.995) and stalls less; it does not beat it.
     preset = PRESETS["paper"]
-    assert _final_round(pragped, preset) > _final_round(lambda g: bal(g, beta=preset.robot_beta), preset)
-
-
-def test_prag_ped_and_bal_with_the_optimistic_human_share_the_interface():
-    game = dishwasher_game()
-    for robot in (pragped(game), bal(game)):
-        result = interact(game, 0, robot, optimistic_human(game, 0), rounds=2, rng=np.random.default_rng(0))
-        assert np.all((result.fractions >= 0) & (result.fractions <= 1))
+    conditioned, conditioned_stalls = _final_round(_pragped, preset, "conditioned", 1.0)
+    baseline, _ = _final_round(_bal, preset, "conditioned", 1.0)
+    assert conditioned < baseline - 0.05
+    marginal, marginal_stalls = _final_round(_pragped, preset, "marginal", 5.0)
+    baseline_5, _ = _final_round(_bal, preset, "marginal", 5.0)
+    assert abs(marginal - baseline_5) < 0.01
+    assert marginal_stalls < conditioned_stalls

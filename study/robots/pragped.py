@@ -2,7 +2,8 @@
 
 The robot assumes a pedagogic human (``study.pedagogy``): it acts by the solution's best response
 ``π_r*(s, b)`` and updates its belief with the pedagogic likelihood
-``b'(θ) ∝ π_h(a_h | s, b, a_r, θ) b(θ)``, using the robot action it actually took.
+``b'(θ) ∝ π_h(a_h | s, b, a_r, θ) b(θ)``, using the robot action it actually took. Under the
+``"marginal"`` reading of ``pedagogic_model`` that likelihood does not depend on ``a_r``.
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ class PragPedRobot:
         beta: the ``β`` of the pedagogic human it assumes (paper: 1).
         lookahead: levels of the solution's tree in which beliefs change (``None``: exact).
         seed: seeds the tie-breaking among equally scored actions.
+        pedagogic_model: how it reads the human, ``"conditioned"`` on its own move (the default)
+            or ``"marginal"`` over it (``study.pedagogy``).
     """
 
     game: ICPLGame
@@ -35,18 +38,21 @@ class PragPedRobot:
     seed: int = 0
     name: str = "Prag-Ped"
     solution: PragPedSolution | None = field(default=None, repr=False)
+    pedagogic_model: str = "conditioned"
 
     def __post_init__(self) -> None:
         if self.seed < 0:
             raise ValueError(f"seed must be non-negative, got {self.seed}")
         if self.solution is None:
-            object.__setattr__(self, "solution", PragPedSolution(self.game, self.beta, self.lookahead))
-        elif (self.solution.game, self.solution.beta, self.solution.lookahead) != (
-            self.game,
-            self.beta,
-            self.lookahead,
-        ):
-            raise ValueError("the given solution was built for another game, beta or lookahead")
+            solution = PragPedSolution(self.game, self.beta, self.lookahead, self.pedagogic_model)
+            object.__setattr__(self, "solution", solution)
+        elif (
+            self.solution.game,
+            self.solution.beta,
+            self.solution.lookahead,
+            self.solution.pedagogic_model,
+        ) != (self.game, self.beta, self.lookahead, self.pedagogic_model):
+            raise ValueError("the given solution was built for another game, beta, lookahead or model")
 
     @property
     def _solution(self) -> PragPedSolution:
@@ -92,6 +98,7 @@ def pragped(
     lookahead: int | None = DEFAULT_LOOKAHEAD,
     seed: int = 0,
     solution: PragPedSolution | None = None,
+    pedagogic_model: str = "conditioned",
 ) -> PragPedRobot:
     """The Prag-Ped robot; pass the pedagogic human's ``solution`` to share its cache."""
-    return PragPedRobot(game, beta, lookahead, seed, "Prag-Ped", solution)
+    return PragPedRobot(game, beta, lookahead, seed, "Prag-Ped", solution, pedagogic_model)
