@@ -15,6 +15,7 @@ from typing import Protocol, TypeVar
 
 import numpy as np
 
+from study.choice import tied_best
 from study.game import FloatArray
 
 
@@ -41,6 +42,9 @@ class Decision:
         alpha: the information switch α of Eq. 9 (BaISL only).
         learning_value: the part of each action's score that is the value of what the robot
             expects to learn by it, in the scores' units (BaPL only).
+        reward_scores: the scores before the information-gain boost, Eq. 4 for BaISL (robots
+            with such a boost only); the action *departs* from them when it is not among their
+            tied best (``departs``).
     """
 
     action: int
@@ -50,6 +54,18 @@ class Decision:
     information_gain: FloatArray | None = None
     alpha: float | None = None
     learning_value: FloatArray | None = None
+    reward_scores: FloatArray | None = None
+
+    @property
+    def departs(self) -> bool | None:
+        """Whether the boost changed the choice: the action is not a best of ``reward_scores``.
+
+        ``None`` for a robot without a boost. For BaISL this says whether BaL, holding the same
+        belief (the two update it alike), would have chosen differently here.
+        """
+        if self.reward_scores is None:
+            return None
+        return bool(self.action not in tied_best(self.reward_scores))
 
 
 @dataclass(frozen=True)

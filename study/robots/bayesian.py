@@ -113,9 +113,11 @@ class BayesianLearner:
         scores = np.where(available, np.where(predicted > 0, Q, 0.0) @ predicted, -np.inf)
         gain: FloatArray | None = None
         alpha: float | None = None
+        reward_scores: FloatArray | None = None
         if self.info_gain_weight > 0:
             gain = information_gain(game, s, state.log_belief, self.potential, predicted, self.beta)
             alpha = information_switch(state.log_belief, per_hypothesis)
+            reward_scores = scores
             scores = scores + self.info_gain_weight * alpha * gain
         best = tied_best(np.where(available, scores, -np.inf))
         action = int(best[0] if best.size == 1 else tie_break_rng(self.seed, clock).choice(best))
@@ -126,6 +128,7 @@ class BayesianLearner:
             predicted_human=predicted,
             information_gain=gain,
             alpha=alpha,
+            reward_scores=reward_scores,
         )
 
 

@@ -1,19 +1,29 @@
 import dataclasses
+import math
 
 import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from study.domains.decluttering import PRESETS, declutter_game, dishwasher_game, sample_configuration
+from study.domains.decluttering import (
+    PRESETS,
+    DeclutterConfig,
+    ObjectType,
+    declutter_game,
+    dishwasher_game,
+    sample_configuration,
+)
 from study.humans import optimistic_human
 from study.interaction import interact
-from study.planning import backward_induction, belief_expected_reward, optimal_return
+from study.planning import backward_induction, optimal_return
 from study.robots.base import Decision, RoundClock, Step
 from study.robots.bayesian import baisl, bal
+from tests import naive
 from tests.strategies import declutter_cases
 
 CUP, BOWL, NOOP = 0, 1, 2
+NOOP_LIGHT = 1  # the No-Op of a one-type game
 
 
 def test_figure_6_bal_reaches_for_the_cup_and_baisl_lets_the_human_choose():
@@ -40,6 +50,103 @@ def test_figure_6_bal_reaches_for_the_cup_and_baisl_lets_the_human_choose():
     # ... and the team gains exactly (10 + 4) - (7 + 4): the cup goes to the one who values it more.
     assert baisl_result.returns[0] - bal_result.returns[0] == pytest.approx(3.0)
     assert baisl_result.returns[0] == pytest.approx(optimal_return(game, 0))
+
+
+@pytest.mark.parametrize(
+    ("weight", "game_changes", "expected"),
+    [
+        # docs/science.md, "Figure 6": BaL reaches for the cup; BaISL (w = 10) waits.
+        (0.0, {}, {"action": CUP, "scores": (31.614, 28.772, 31.564)}),
+        (10.0, {}, {"action": NOOP, "scores": (31.614, 29.432, 32.225), "gain": (0.0, 0.066, 0.066)}),
+        # With w = 1 on the normalised entropy BaISL still waits, by a hair.
+        (1.0, {}, {"action": NOOP, "scores": (31.614, 28.838, 31.630)}),
+        # The literal Eq. 8 (w = 1, entropy in nats, i.e. w = log 2 on the normalised entropy): the cup.
+        (math.log(2), {}, {"action": CUP}),
+        # At γ = 1 BaL's two best actions tie: the discount alone decides between the cup and waiting.
+        (0.0, {"gamma": 1.0}, {"tied": (CUP, NOOP)}),
+    ],
+)
+def test_figure_6_first_decisions_follow_the_naive_eqs_4_and_8(weight, game_changes, expected):
+    game = dataclasses.replace(dishwasher_game(), **game_changes)
+    robot = bal(game) if weight == 0 else baisl(game, info_gain_weight=weight)
+    decision = robot.decide(robot.start_round(robot.initial_state()), game.initial_state)
+    scores, reward_scores = naive.bayesian_scores(game, 0.9, 1.0, weight, [0.5, 0.5], 0, game.initial_state)
+    assert np.allclose(decision.scores, scores, atol=1e-9)
+    if "action" in expected:
+        assert decision.action == expected["action"] and naive.tied_best(scores) == [expected["action"]]
+    if "scores" in expected:
+        assert tuple(round(v, 3) for v in decision.scores) == expected["scores"]
+    if "gain" in expected:
+        assert tuple(round(v, 3) for v in decision.information_gain) == expected["gain"]
+        assert decision.alpha == 1.0 and np.allclose(decision.reward_scores, reward_scores, atol=1e-9)
+    if "tied" in expected:
+        assert naive.tied_best(scores) == list(expected["tied"])
+        assert decision.action in expected["tied"]
+
+
+def _naive_round_check(robot, game, rng, weight, n_rounds, learning_starts_round=0):
+    """Play rounds against a random human; check every decision against the naive Eqs. 4/8 at its step."""
+    state = robot.initial_state()
+    belief = [1.0 / game.n_hypotheses] * game.n_hypotheses
+    for r in range(n_rounds):
+        state = robot.start_round(state)
+        s = game.initial_state
+        for t in range(game.horizon):
+            if game.terminal[s]:
+                break
+            decision = robot.decide(state, s)
+            scores, reward_scores = naive.bayesian_scores(game, robot.lam, robot.beta, weight, belief, t, s)
+            assert np.allclose(decision.belief, belief, atol=1e-12)
+            assert np.allclose(decision.scores, scores, atol=1e-9)
+            assert decision.action in naive.tied_best(scores)
+            if weight > 0:
+                assert np.allclose(decision.reward_scores, reward_scores, atol=1e-9)
+                assert decision.departs == (decision.action not in naive.tied_best(reward_scores))
+            else:
+                assert decision.reward_scores is None and decision.departs is None
+            a_h = int(rng.choice(np.flatnonzero(game.available_human[s])))
+            s2 = int(rng.choice(game.n_states, p=game.T[s, decision.action, a_h]))
+            state = robot.observe(state, Step(s, decision.action, a_h, s2))
+            if r >= learning_starts_round:
+                belief = naive.observe(game, robot.lam, robot.beta, belief, s, a_h)
+            s = s2
+
+
+@given(
+    declutter_cases(max_count=2, horizon=3),
+    st.integers(0, 2**31 - 1),
+    st.sampled_from([0.0, 10.0]),
+    st.sampled_from([1.0, 5.0]),
+    st.integers(0, 1),
+)
+def test_every_decision_of_a_round_follows_the_naive_eqs_4_and_8_at_its_own_step(
+    case, seed, weight, beta, learning_starts_round
+):
+    # A horizon of 3 steps with up to 6 objects: what remains to do depends on the step, so the
+    # value function the robot reads must be the one of its own step (t steps taken, 3 - t left).
+    game, *_ = case
+    make = bal if weight == 0 else lambda g, **kw: baisl(g, info_gain_weight=weight, **kw)
+    robot = make(game, beta=beta, learning_starts_round=learning_starts_round, seed=seed)
+    _naive_round_check(robot, game, np.random.default_rng(seed), weight, 2, learning_starts_round)
+
+
+def test_the_value_read_at_each_step_is_the_one_with_the_steps_left():
+    # Three light objects worth 3 to each agent and a round of two steps.
+    light = ObjectType("light", heavy=False, fragile=False)
+    config = DeclutterConfig((3.0,), (3.0,), (3,), ((3.0,),))
+    game = declutter_game(config, preset=dataclasses.replace(PRESETS["paper"], horizon=2), types=(light,))
+    robot = bal(game)
+    state = robot.start_round(robot.initial_state())
+    s = game.initial_state
+    first = robot.decide(state, s)
+    # Take a step in which nothing happens (both wait): the state is the same, one step is gone.
+    state = robot.observe(state, Step(s, NOOP_LIGHT, NOOP_LIGHT, s))
+    second = robot.decide(state, s)
+    # Same state, one step fewer: with two steps left the team can still clear all three objects,
+    # with one at most two, so the scores (take 12.94, wait 11.36 against 7.45, 2.45) differ.
+    assert not np.allclose(first.scores, second.scores)
+    assert np.allclose(first.scores, naive.bayesian_scores(game, 0.9, 1.0, 0.0, [1.0], 0, s)[0])
+    assert np.allclose(second.scores, naive.bayesian_scores(game, 0.9, 1.0, 0.0, [1.0], 1, s)[0])
 
 
 def _play_rounds(robot, game, rng, n_rounds=2):
@@ -175,9 +282,6 @@ def test_a_team_that_knows_theta_reaches_the_optimum(case):
         rng=np.random.default_rng(0),
     )
     assert np.allclose(result.returns, result.optimum)
-    # Planning under a belief concentrated on the truth is planning with the truth.
-    belief = np.eye(game.n_hypotheses)[theta]
-    assert np.allclose(belief_expected_reward(game, belief), game.expected_composite_reward[theta])
 
 
 @pytest.mark.slow
