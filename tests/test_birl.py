@@ -1,13 +1,16 @@
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
 from study.birl import best_case_reward, entropy, potentials, predicted_policy, update_log_belief
-from study.domains.decluttering import dishwasher_game
+from study.domains.decluttering import PRESETS, DeclutterConfig, ObjectType, declutter_game, dishwasher_game
 from study.humans import optimistic_human
 from study.interaction import interact
 from study.robots.bayesian import baisl, bal
+from tests import naive
 from tests.strategies import declutter_cases
 
 
@@ -99,3 +102,57 @@ def test_entropy_is_normalised_and_zero_for_a_single_hypothesis():
     assert entropy(np.log(np.full(6, 1 / 6))) == pytest.approx(1.0)
     assert entropy(np.array([0.0])) == 0.0
     assert entropy(np.log(np.array([1.0, 1e-300]))) == pytest.approx(0.0, abs=1e-12)
+
+
+LAMBDAS = st.sampled_from([0.6, 0.9, 1.0])
+BETAS = st.sampled_from([0.5, 1.0, 5.0])
+
+
+@given(declutter_cases(), LAMBDAS)
+def test_best_case_reward_and_potentials_match_eq_2_and_line_3(case, lam):
+    game, *_ = case
+    r_bc = best_case_reward(game)
+    r = potentials(game, lam)
+    for theta, s, a_h in itertools.product(
+        range(game.n_hypotheses), range(game.n_states), range(game.n_human_actions)
+    ):
+        if not game.available_human[s, a_h]:
+            assert r_bc[theta, s, a_h] == -np.inf
+            continue
+        assert r_bc[theta, s, a_h] == pytest.approx(naive.best_case(game, theta, s, a_h), abs=1e-12)
+        assert r[theta, s, a_h] == pytest.approx(naive.potential(game, lam, theta, s, a_h), abs=1e-12)
+
+
+@given(declutter_cases(), LAMBDAS, BETAS, st.integers(0, 2**31 - 1))
+def test_update_predicted_policy_and_entropy_match_algorithm_1(case, lam, beta, seed):
+    game, *_ = case
+    rng = np.random.default_rng(seed)
+    belief = list(rng.dirichlet(np.ones(game.n_hypotheses)))
+    r = potentials(game, lam)
+    s = int(rng.integers(game.n_states))
+    for a_h in np.flatnonzero(game.available_human[s]):
+        updated = np.exp(update_log_belief(np.log(belief), r[:, s, a_h], beta))
+        assert np.allclose(updated, naive.observe(game, lam, beta, belief, s, a_h), atol=1e-12)
+    per_hypothesis = predicted_policy(r[:, s, :], game.available_human[s], beta)
+    for theta in range(game.n_hypotheses):
+        expected = naive.predicted(game, lam, beta, theta, s)
+        for a_h in range(game.n_human_actions):
+            assert per_hypothesis[theta, a_h] == pytest.approx(expected.get(a_h, 0.0), abs=1e-12)
+    mixture = np.array(belief) @ per_hypothesis
+    for a_h, p in naive.mixture(game, lam, beta, belief, s).items():
+        assert mixture[a_h] == pytest.approx(p, abs=1e-12)
+    assert entropy(np.log(belief)) == pytest.approx(naive.entropy(belief), abs=1e-12)
+
+
+@pytest.mark.parametrize(("gap", "tied"), [(0.0, True), (1e-10, True), (1e-6, False), (1.0, False)])
+def test_actions_within_the_tie_tolerance_of_the_best_best_case_reward_are_both_best(gap, tied):
+    # Appendix 9.2: "the human views no effective differences between the two strategies", so every
+    # action attaining the best best-case reward gets λ, to a tolerance of 1e-9 (docs/science.md).
+    light = ObjectType("light", heavy=False, fragile=False)
+    values = (5.0, 5.0 - gap)
+    config = DeclutterConfig(values, (1.0, 1.0), (1, 1), (values,))
+    game = declutter_game(config, preset=PRESETS["paper"], types=(light, light))
+    r = potentials(game, 0.9)[0, game.initial_state]
+    assert r[0] == 0.9
+    assert r[1] == (0.9 if tied else pytest.approx(0.1))
+    assert r[2] == pytest.approx(0.1)

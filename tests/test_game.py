@@ -1,11 +1,15 @@
 import dataclasses
+import itertools
 
 import numpy as np
 import pytest
 from hypothesis import given
+from hypothesis import strategies as st
 
-from study.domains.decluttering import DISHWASHER_CONFIG, DISHWASHER_PRESET, dishwasher_game
+from study.domains.decluttering import dishwasher_game
 from study.game import ICPLGame
+from study.planning import backward_induction, belief_expected_reward, optimal_return
+from tests import naive
 from tests.strategies import declutter_cases
 
 
@@ -78,18 +82,94 @@ def test_construction_rejects_rewards_out_of_terminal_states():
         ICPLGame(**fields)
 
 
-def test_composite_reward_is_the_sum_of_the_three_components():
-    game = dishwasher_game()
+@given(declutter_cases(), st.tuples(*(st.sampled_from([0.5, 1.0, 2.0, 3.0]),) * 3))
+def test_composite_and_expected_rewards_match_the_naive_sums(case, weights):
+    game, *_ = case
+    game = dataclasses.replace(game, composite_weights=weights)
     for theta in range(game.n_hypotheses):
-        expected = game.R_task + game.R_robot + game.R_human[theta]
-        assert np.array_equal(game.composite_reward(theta), expected)
-    with pytest.raises(ValueError, match="hypothesis index 2"):
-        game.composite_reward(2)
+        C = game.composite_reward(theta)
+        for s, a_r, a_h in itertools.product(
+            range(game.n_states), range(game.n_robot_actions), range(game.n_human_actions)
+        ):
+            for s2 in range(game.n_states):
+                assert C[s, a_r, a_h, s2] == pytest.approx(naive.composite(game, theta, s, a_r, a_h, s2))
+            assert game.expected_composite_reward[theta, s, a_r, a_h] == pytest.approx(
+                naive.expected_composite(game, theta, s, a_r, a_h)
+            )
+    w_task, w_robot, w_human = weights
+    s, a_r, a_h = game.initial_state, 0, 0
+    known = sum(
+        game.T[s, a_r, a_h, s2]
+        * (w_task * game.R_task[s, a_r, a_h, s2] + w_robot * game.R_robot[s, a_r, a_h, s2])
+        for s2 in range(game.n_states)
+    )
+    assert game.expected_known_reward[s, a_r, a_h] == pytest.approx(known)
+    assert game.expected_human_reward[0, s, a_r, a_h] == pytest.approx(
+        w_human
+        * sum(game.T[s, a_r, a_h, s2] * game.R_human[0, s, a_r, a_h, s2] for s2 in range(game.n_states))
+    )
+    with pytest.raises(ValueError, match=f"hypothesis index {game.n_hypotheses}"):
+        game.composite_reward(game.n_hypotheses)
 
 
-def test_dishwasher_matches_figure_6():
+@given(declutter_cases(horizon=4), st.sampled_from([1.0, 0.99, 0.8]), st.integers(0, 2**31 - 1))
+def test_backward_induction_matches_the_naive_time_indexed_recursion(case, gamma, seed):
+    game, *_ = case
+    belief = np.random.default_rng(seed).dirichlet(np.ones(game.n_hypotheses))
+    Q = backward_induction(game, belief_expected_reward(game, belief), gamma=gamma)
+    expected = naive.q_values(game, lambda s, a_r, a_h: naive.belief_reward(game, belief, s, a_r, a_h), gamma)
+    assert Q.shape == (game.horizon, *game.available_joint.shape)
+    for t in range(game.horizon):
+        for s in range(game.n_states):
+            for (a_r, a_h), value in expected[t][s].items():
+                assert Q[t, s, a_r, a_h] == pytest.approx(value, abs=1e-9)
+            assert np.all(Q[t, s][~game.available_joint[s]] == -np.inf)
+
+
+@given(declutter_cases(horizon=4))
+def test_the_optimum_and_the_best_return_with_a_waiting_robot_match_the_naive_ones(case):
+    game, config, *_ = case
+    theta = config.true_hypothesis
+    assert optimal_return(game, theta) == pytest.approx(naive.optimum(game, theta), abs=1e-9)
+    noop = game.robot_noop
+    waiting = dataclasses.replace(
+        game, available_robot=np.eye(game.n_robot_actions, dtype=bool)[[noop] * game.n_states]
+    )
+    assert optimal_return(game, theta, robot_action=noop) == pytest.approx(
+        naive.optimum(waiting, theta), abs=1e-9
+    )
+    with pytest.raises(ValueError, match="not available in every state"):
+        optimal_return(game, theta, robot_action=0 if game.n_states > 1 else game.n_robot_actions)
+
+
+def test_dishwasher_steps_carry_the_rewards_printed_in_figure_6():
+    # Figure 6: "the team gets +1 reward for loading any object. The robot's individual reward is +7
+    # for the cup, and +4 for the bowl. The human's individual reward is +10 for the cup, and +4 for
+    # the bowl"; without information gain "8 + 9 + 5 = 22", with it "16 + 9 = 25".
     game = dishwasher_game()
-    assert DISHWASHER_PRESET.per_object == 1.0 and DISHWASHER_PRESET.step_cost == 0.0
-    assert game.state_names[game.initial_state] == "1,3"
-    assert game.hypothesis_names == ("10,4", "4,10")
-    assert DISHWASHER_CONFIG.robot_values == (7.0, 4.0)
+    cup, bowl, wait = 0, 1, 2
+    s0 = game.initial_state
+    reward = game.expected_composite_reward[0, s0]
+    assert reward[cup, wait] == 8.0  # the robot's cup: 7 + 1
+    assert reward[wait, bowl] == 5.0  # a bowl for the human: 4 + 1
+    assert reward[bowl, cup] == 16.0  # "16": the human's cup (10 + 1) and the robot's bowl (4 + 1)
+    assert reward[cup, bowl] == 8.0 + 5.0
+
+    # The two plays the figure contrasts, under the true values, step by step from the arrays.
+    def play(joint_steps):
+        s, total = s0, 0.0
+        for a_r, a_h in joint_steps:
+            s2 = int(np.argmax(game.T[s, a_r, a_h]))
+            total += game.composite_reward(0)[s, a_r, a_h, s2]
+            s = s2
+        assert game.terminal[s]
+        return total
+
+    without = play([(cup, bowl), (bowl, bowl)])
+    with_gain = play([(bowl, cup), (bowl, bowl)])
+    # The figure's totals (22 and 25) charge a step cost to some steps and not others (its "9" is two
+    # bowls, 5 + 5, less one); the dishwasher has no step cost, so the totals are 23 and 26. The
+    # difference, the figure's point, is the printed one.
+    assert (without, with_gain) == (23.0, 26.0)
+    assert with_gain - without == 25 - 22
+    assert optimal_return(game, 0) == with_gain

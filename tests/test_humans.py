@@ -6,6 +6,7 @@ from hypothesis import strategies as st
 from study.birl import best_case_reward
 from study.domains.decluttering import dishwasher_game
 from study.humans import expected_reward_human, optimistic_human
+from tests import naive
 from tests.strategies import declutter_cases
 
 BETAS = st.sampled_from([float("inf"), 0.5, 1.0, 5.0])
@@ -70,3 +71,30 @@ def test_human_beta_must_be_positive(beta):
 def test_human_theta_must_be_a_hypothesis():
     with pytest.raises(ValueError, match="theta 5"):
         expected_reward_human(dishwasher_game(), 5)
+
+
+@given(declutter_cases(), BETAS, st.booleans(), st.sampled_from(["optimistic", "expected"]))
+def test_myopic_humans_match_the_naive_definitions_of_section_9_3_1(case, beta, may_noop, kind):
+    game, config, *_ = case
+    theta = config.true_hypothesis
+    make, reference = {
+        "optimistic": (optimistic_human, naive.optimistic_policy),
+        "expected": (expected_reward_human, naive.expected_policy),
+    }[kind]
+    human = make(game, theta, beta=beta, may_noop=may_noop)
+    state = human.start_round(human.initial_state())
+    for s in range(game.n_states):
+        expected = reference(game, theta, beta, may_noop, s)
+        p = human.policy(state, s)
+        for a_h in range(game.n_human_actions):
+            assert p[a_h] == pytest.approx(expected.get(a_h, 0.0), abs=1e-12), (s, a_h)
+
+
+def test_a_human_that_may_not_wait_waits_only_when_nothing_else_is_left():
+    game = dishwasher_game()
+    cup, bowl, wait = 0, 1, 2
+    human = optimistic_human(game, 0, beta=1.0, may_noop=False)
+    start = human.policy(None, game.initial_state)
+    assert start[wait] == 0 and start[cup] > 0 and start[bowl] > 0
+    end = int(np.flatnonzero(game.terminal)[0])
+    assert human.policy(None, end).tolist() == [0.0, 0.0, 1.0]

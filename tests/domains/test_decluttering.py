@@ -23,6 +23,62 @@ HEAVY = ObjectType("heavy", heavy=True, fragile=False)
 LIGHT = ObjectType("light", heavy=False, fragile=True)
 
 
+def rules(counts, types, a_r, a_h, contested):
+    """Section 5's dynamics again, without ``step_outcome``: (next counts, robot's type, human's type).
+
+    Action ``k < K`` reaches for an object of type ``k``, ``K`` is No-Op. A heavy object moves only
+    when both reach for its type; then both are paid for it. A light object is removed by whoever
+    reaches for it; when both reach for the last one of a type, the agent ``contested`` names gets it.
+    """
+    n = len(types)
+    wants = {"robot": a_r if a_r < n else None, "human": a_h if a_h < n else None}
+    left = list(counts)
+    got = {"robot": None, "human": None}
+    if wants["robot"] is not None and wants["robot"] == wants["human"] and types[wants["robot"]].heavy:
+        k = wants["robot"]
+        if counts[k] >= 1:
+            left[k] -= 1
+            got = {"robot": k, "human": k}
+        return tuple(left), got["robot"], got["human"]
+    light = {who: k for who, k in wants.items() if k is not None and not types[k].heavy and counts[k] >= 1}
+    if len(light) == 2 and light["robot"] == light["human"] and counts[light["robot"]] == 1:
+        light = {contested: light[contested]}
+    for who, k in light.items():
+        left[k] -= 1
+        got[who] = k
+    return tuple(left), got["robot"], got["human"]
+
+
+@given(declutter_cases())
+def test_the_arrays_follow_the_rules_in_every_state(case):
+    game, config, types, preset = case
+    n = len(types)
+    counts_of = [tuple(int(c) for c in name.split(",")) for name in game.state_names]
+    index = {c: i for i, c in enumerate(counts_of)}
+    assert set(counts_of) == set(itertools.product(*(range(c + 1) for c in config.counts)))
+    assert counts_of[game.initial_state] == config.counts
+    for s, counts in enumerate(counts_of):
+        assert game.terminal[s] == (sum(counts) == 0)
+        expected = [counts[k] >= 1 for k in range(n)] + [True]
+        assert game.available_robot[s].tolist() == expected == game.available_human[s].tolist()
+        for a_r, a_h in itertools.product(range(n + 1), repeat=2):
+            left, robot_got, human_got = rules(counts, types, a_r, a_h, preset.contested)
+            s2 = index[left]
+            assert game.T[s, a_r, a_h, s2] == 1.0
+            if game.terminal[s]:
+                assert s2 == s
+                continue
+            removed = sum(counts) - sum(left)
+            assert game.R_task[s, a_r, a_h, s2] == pytest.approx(
+                preset.per_object * removed + preset.step_cost
+            )
+            robot_value = config.robot_values[robot_got] if robot_got is not None else 0.0
+            assert game.R_robot[s, a_r, a_h, s2] == pytest.approx(robot_value)
+            for q, hypothesis in enumerate(config.hypotheses):
+                human_value = hypothesis[human_got] if human_got is not None else 0.0
+                assert game.R_human[q, s, a_r, a_h, s2] == pytest.approx(human_value)
+
+
 def test_heavy_object_moves_only_when_both_choose_it():
     types = (HEAVY, LIGHT)
     assert step_outcome((1, 1), 0, 0, types, "human") == ((0, 1), 0, 0)
@@ -100,7 +156,7 @@ def test_invalid_parameters_raise_value_errors():
 
 
 def _brute_force_optimum(config, types, preset) -> float:
-    """Best undiscounted composite return over every joint action sequence, from the rules."""
+    """Best undiscounted composite return over every joint action sequence, from ``rules``."""
     n_types = len(types)
     theta = config.human_values
     best = -np.inf
@@ -112,7 +168,7 @@ def _brute_force_optimum(config, types, preset) -> float:
             return
         options = [a for a in range(n_types) if counts[a] > 0] + [n_types]
         for a_r, a_h in itertools.product(options, repeat=2):
-            left, robot_removed, human_removed = step_outcome(counts, a_r, a_h, types, preset.contested)
+            left, robot_removed, human_removed = rules(counts, types, a_r, a_h, preset.contested)
             reward = preset.per_object * (sum(counts) - sum(left)) + preset.step_cost
             reward += config.robot_values[robot_removed] if robot_removed is not None else 0.0
             reward += theta[human_removed] if human_removed is not None else 0.0
