@@ -24,6 +24,7 @@ from study.humans import expected_reward_human, optimistic_human
 from study.interaction import interact
 from study.planning import backward_induction, optimal_return
 from study.robots.bayesian import baisl, bal
+from tests import naive
 
 # The rules of section 10 written again, independently of the module: who has done what is a
 # pair of sets, the robot's first. Value vectors follow (act as bait, position to bait,
@@ -244,22 +245,29 @@ def test_the_metric_offset_keeps_every_shifted_return_positive(rng):
 @pytest.mark.parametrize("make_robot", [bal, baisl])
 @pytest.mark.parametrize("make_human", [optimistic_human, expected_reward_human])
 @pytest.mark.parametrize("beta", [float("inf"), 1.0])
-def test_robots_and_humans_play_random_configurations(make_robot, make_human, beta):
+def test_robots_and_humans_play_random_configurations_by_the_naive_rules(make_robot, make_human, beta):
     rng = np.random.default_rng(2024)
-    for _ in range(3):
+    for _ in range(2):
         config = sample_configuration(rng)
         game = space_fortress_game(config)
         theta = config.true_hypothesis
-        result = interact(
-            game, theta, make_robot(game), make_human(game, theta, beta=beta), rounds=3, rng=rng
-        )
-        assert np.all((result.fractions >= 0) & (result.fractions <= 1))
+        robot = make_robot(game)
+        result = interact(game, theta, robot, make_human(game, theta, beta=beta), rounds=2, rng=rng)
+        belief = [0.5, 0.5]
         for played in result.rounds:
-            assert 1 <= len(played.steps) <= game.horizon
+            done, total = EMPTY, 0.0
             for record in played.steps:
-                assert record.decision.belief.sum() == pytest.approx(1.0)
-                assert game.available_robot[record.step.state, record.step.robot_action]
-                assert game.available_human[record.step.state, record.step.human_action]
+                step = record.step
+                assert legal(done, 0, step.robot_action) and legal(done, 1, step.human_action)
+                done, reward = step_reward(
+                    done, step.robot_action, step.human_action, config.robot_values, config.human_values
+                )
+                total += reward
+                # The belief the robot decided with is the naive BIRL update of the human's actions so far.
+                assert np.allclose(record.decision.belief, belief, atol=1e-12)
+                belief = naive.observe(game, robot.lam, robot.beta, belief, step.state, step.human_action)
+            assert played.team_return == pytest.approx(total)
+            assert played.ended == finished(done)
 
 
 # -- Figure 11 -----------------------------------------------------------------------------------------
@@ -274,7 +282,7 @@ def test_figure_11_bal_goes_straight_for_the_bait_role():
     assert first_decision(bal(game), game).action == PB
 
 
-def test_figure_11_baisl_with_its_defaults_also_takes_the_bait_role():
+def test_figure_11_paper_literal_miss_baisl_with_its_defaults_also_takes_the_bait_role():
     game = figure_11_game()
     learner, seeker = first_decision(bal(game), game), first_decision(baisl(game), game)
     # Waiting (or positioning to shoot) leaves the human the informative choice between the two
@@ -291,18 +299,6 @@ def test_figure_11_baisl_with_its_defaults_also_takes_the_bait_role():
     assert result.returns[0] <= 2.0 < result.optimum
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="paper Figure 11: BaISL (w=10, λ=0.9, β=1) waits first; here its wait scores 10.6 against 14.5 "
-    "for position to bait, because 10·(IG(wait) - IG(bait)) = 0.41 cannot offset the 4.3-point gap",
-)
-def test_figure_11_paper_claim_baisl_waits_and_reaches_the_optimum():
-    game = figure_11_game()
-    assert first_decision(baisl(game), game).action == WAIT
-    result = interact(game, 0, baisl(game), optimistic_human(game, 0), rounds=1, rng=np.random.default_rng(0))
-    assert result.returns[0] == pytest.approx(result.optimum)
-
-
 def test_figure_11_story_plays_out_once_the_boost_outweighs_the_reward_gap():
     game = figure_11_game()
     learner, seeker = first_decision(bal(game), game), first_decision(baisl(game), game)
@@ -315,6 +311,44 @@ def test_figure_11_story_plays_out_once_the_boost_outweighs_the_reward_gap():
     assert steps[0].step.human_action == PB
     assert steps[1].decision.belief[0] > 0.5
     assert result.returns[0] == pytest.approx(result.optimum)
+
+
+@pytest.mark.parametrize(("beta", "threshold"), [(1.0, 106.0), (2.0, 31.0), (5.0, 11.6), (10.0, 10.1)])
+def test_figure_11_the_information_weight_at_which_baisl_waits_falls_with_the_robots_beta(beta, threshold):
+    # One observation moves the log-odds by β(2λ - 1): a sharper model of the human learns more from
+    # a step, so a smaller weight makes the information worth a step. The weight at which waiting
+    # overtakes positioning to bait, (reward gap) / (information gap), from the naive Eqs. 4 and 6:
+    game = figure_11_game()
+    belief, s0 = [0.5, 0.5], game.initial_state
+    _, reward_scores = naive.bayesian_scores(game, 0.9, beta, 1.0, belief, 0, s0)
+    gain = {a: naive.information_gain(game, 0.9, beta, belief, s0, a) for a in (PB, WAIT)}
+    weight = (reward_scores[PB] - reward_scores[WAIT]) / (gain[WAIT] - gain[PB])
+    assert weight == pytest.approx(threshold, rel=0.01)
+    waits = first_decision(baisl(game, beta=beta, info_gain_weight=weight * 1.01), game)
+    bait = first_decision(baisl(game, beta=beta, info_gain_weight=weight * 0.99), game)
+    assert (waits.action, bait.action) == (WAIT, PB)
+
+
+def test_figure_11_reproduces_with_a_slight_robot_preference_and_the_authors_beta():
+    # The figure's story with the robot's preference slight (bait 3, shoot 2 rather than 6 and 2),
+    # the authors' robot β = 5 and their weight w = 10: BaISL waits, the bait-loving human shows its
+    # preference by positioning to bait, and the team reaches the optimum of 18; BaL goes straight
+    # for the bait role, and the human, left the shooter's role it values at -3 (below the step cost
+    # of waiting), never shoots: the round stalls at the 21-step cut with -39.
+    config = dataclasses.replace(FIGURE_11_CONFIG, robot_values=(3.0, 3.0, 2.0, 2.0))
+    game = space_fortress_game(config)
+    human = optimistic_human(game, 0)
+    seeker = baisl(game, beta=5.0, info_gain_weight=10.0)
+    learner = bal(game, beta=5.0)
+    assert first_decision(seeker, game).action == WAIT
+    assert first_decision(learner, game).action == PB
+    found = interact(game, 0, seeker, human, rounds=1, rng=np.random.default_rng(0)).rounds[0]
+    assert found.steps[0].step.human_action == PB and found.steps[1].decision.belief[0] > 0.5
+    assert found.ended and found.team_return == optimal_return(game, 0) == 18.0
+    missed = interact(game, 0, learner, human, rounds=1, rng=np.random.default_rng(0)).rounds[0]
+    assert not missed.ended and missed.team_return == -39.0
+    # At the paper's β = 1 the same robot does not wait (the weight would have to be far above 10).
+    assert first_decision(baisl(game, beta=1.0, info_gain_weight=10.0), game).action == PB
 
 
 # -- invalid parameters ----------------------------------------------------------------------------------
