@@ -1,22 +1,27 @@
 """The paper's simulated experiments as data, and the pure core that runs them.
 
 An experiment (``EXPERIMENTS``) names a domain, the robots, the simulated human models with their
-``β``, the ``λ`` values, how many random configurations and how many rounds; ``Settings`` is one
-fully resolved run (the reward preset and the robot settings filled in, see ``settings_for``).
-The work splits by configuration: ``configurations`` draws them (configuration ``i`` from its own
-seed, derived from ``(seed, i)``, so it depends neither on how many are drawn nor on which process
-plays it) and ``run_configuration`` plays every robot x human x ``β`` x ``λ`` game of one
-configuration with ``study.interaction.interact``. ``summarize`` turns the games into the mean and
-standard error of the fraction of optimal per robot, human, ``β``, ``λ`` and round.
+``β``, the robots' ``β``, the ``λ`` values, how many random configurations and how many rounds;
+``Settings`` is one fully resolved run (the reward preset and the robot settings filled in, see
+``settings_for``). The work splits by configuration: ``configurations`` draws them (configuration
+``i`` from its own seed, derived from ``(seed, i)``, so it depends neither on how many are drawn
+nor on which process plays it) and ``run_configuration`` plays every robot x human x ``β`` x robot
+``β`` x ``λ`` game of one configuration with ``study.interaction.interact``. ``summarize`` turns
+the games into the mean and standard error of the metric per robot, human, ``β``, robot ``β``,
+``λ`` and round, with the share of stalled rounds; ``paired`` gives the configuration-by-
+configuration differences between two robots.
 
 Random streams, all derived with ``numpy.random.SeedSequence`` from the run's seed: the
 configuration's draw from ``(seed, i)``; the game's stream (the human's choices and the
-transitions) from ``(seed, i, human, β)``, so every robot and every ``λ`` meets the same stream
-(common random numbers); the robot's tie-breaking seed from ``(seed, i, robot)``.
+transitions) from ``(seed, i, human, β)``, so every robot, every robot ``β`` and every ``λ`` meets
+the same stream (common random numbers); the robot's tie-breaking seed from ``(seed, i, robot)``.
 
-The metric is ``study.interaction.fraction_of_optimal``: ``max(0, R + c) / (R* + c)`` with ``R*``
-the full-information optimum of the configuration and ``c`` the game's ``metric_offset``, so a
-negative return counts as 0.
+Two metrics (``METRICS``): ``optimum``, the paper's ``study.interaction.fraction_of_optimal``,
+``max(0, R + c) / (R* + c)`` with ``R*`` the full-information optimum of the configuration and
+``c`` the game's ``metric_offset``, so a negative return counts as 0; and ``baseline``,
+``study.interaction.fraction_of_baseline_gap``, ``(R - B) / (R* - B)`` with ``B`` the return of
+the robot that always waits with the same human in the same round. ``check_settings`` refuses,
+before any game, a configuration the chosen metric cannot score.
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ import inspect
 import itertools
 import math
 import zlib
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -46,8 +51,9 @@ from study.domains.decluttering import (
     sample_configuration,
 )
 from study.game import ICPLGame
-from study.interaction import interact
-from study.pedagogy import DEFAULT_LOOKAHEAD, PragPedSolution
+from study.interaction import InteractionResult, fraction_of_baseline_gap, fraction_of_optimal, interact
+from study.pedagogy import DEFAULT_LOOKAHEAD, PragPedSolution, check_pedagogic_model
+from study.planning import optimal_return
 from study.robots.registry import HUMANS, ROBOTS, make_human, make_robot
 
 INF = float("inf")
@@ -233,8 +239,8 @@ def configuration_from_mapping(entry: Mapping[str, Any], domain: Domain) -> Decl
 class Experiment:
     """One simulated experiment of the paper.
 
-    ``robot_beta`` fixes the robots' ``β`` whatever the preset says (Figure 8); ``None`` takes
-    the preset's.
+    ``robot_betas`` are the robots' ``β`` the experiment sweeps whatever the preset says; ``None``
+    takes the preset's one value.
     """
 
     name: str
@@ -247,12 +253,14 @@ class Experiment:
     configs: int
     rounds: int
     lambdas: tuple[float, ...] = (PAPER_LAMBDA,)
-    robot_beta: float | None = None
+    robot_betas: tuple[float, ...] | None = None
 
 
 _ALL_ROBOTS = ("baisl", "bal", "pragped", "maxent")
 _ALL_HUMANS = ("optimistic", "expected", "pedagogic")
 _BAPL_ROBOTS = ("bapl", "baisl", "bal")
+FIGURE_ROBOT_BETAS = (1.0, 5.0)
+"""The robots' ``β`` of every figure experiment: the paper's 1 and the authors' code's 5."""
 
 EXPERIMENTS: dict[str, Experiment] = {
     e.name: e
@@ -268,6 +276,7 @@ EXPERIMENTS: dict[str, Experiment] = {
             (INF,),
             100,
             6,
+            robot_betas=FIGURE_ROBOT_BETAS,
         ),
         Experiment(
             "figure3",
@@ -280,6 +289,7 @@ EXPERIMENTS: dict[str, Experiment] = {
             (1.0,),
             100,
             6,
+            robot_betas=FIGURE_ROBOT_BETAS,
         ),
         Experiment(
             "figures2-3",
@@ -291,6 +301,7 @@ EXPERIMENTS: dict[str, Experiment] = {
             (INF, 1.0),
             100,
             6,
+            robot_betas=FIGURE_ROBOT_BETAS,
         ),
         Experiment(
             "figure6",
@@ -302,6 +313,7 @@ EXPERIMENTS: dict[str, Experiment] = {
             (INF,),
             1,
             1,
+            robot_betas=FIGURE_ROBOT_BETAS,
         ),
         Experiment(
             "figure7",
@@ -315,18 +327,19 @@ EXPERIMENTS: dict[str, Experiment] = {
             50,
             6,
             lambdas=(0.6, 0.7, 0.8, 0.9, 1.0),
+            robot_betas=FIGURE_ROBOT_BETAS,
         ),
         Experiment(
             "figure8",
             "Figure 8",
-            "true human β 1, 2.5, 5, 15 with robot β 1: BaISL, BaL and Prag-Ped unaffected",
+            "true human β 1, 2.5, 5, 15 (the paper's robots at β 1): BaISL, BaL and Prag-Ped unaffected",
             "declutter",
             ("baisl", "bal", "pragped"),
             ("optimistic",),
             (1.0, 2.5, 5.0, 15.0),
             50,
             6,
-            robot_beta=1.0,
+            robot_betas=FIGURE_ROBOT_BETAS,
         ),
         Experiment(
             "figure9",
@@ -334,11 +347,12 @@ EXPERIMENTS: dict[str, Experiment] = {
             "Team Space Fortress, rational humans: BaISL beats BaL and MaxEnt with every human; "
             "Prag-Ped is best with the pedagogic human",
             "space-fortress",
-            _ALL_ROBOTS,
+            (*_ALL_ROBOTS, "wait"),
             _ALL_HUMANS,
             (INF,),
             20,
             3,
+            robot_betas=FIGURE_ROBOT_BETAS,
         ),
         Experiment(
             "figure10",
@@ -346,11 +360,12 @@ EXPERIMENTS: dict[str, Experiment] = {
             "Team Space Fortress, β = 1 humans: after 3 rounds BaISL beats BaL with the optimistic "
             "and expected humans; Prag-Ped is best with the pedagogic human",
             "space-fortress",
-            _ALL_ROBOTS,
+            (*_ALL_ROBOTS, "wait"),
             _ALL_HUMANS,
             (1.0,),
             20,
             3,
+            robot_betas=FIGURE_ROBOT_BETAS,
         ),
         Experiment(
             "bapl",
@@ -423,6 +438,9 @@ class Settings:
 
     ``configs`` counts the random configurations; with ``given`` (configurations from a file)
     it is their number. ``counts`` is the objects per type at the start of a round.
+    ``robot_betas`` are the robots' ``β`` swept (each robot plays at each); ``metric`` is one of
+    ``METRICS``; ``pedagogic_model`` is the reading of the Prag-Ped solution that the Prag-Ped robot
+    and the pedagogic human share (``study.pedagogy``).
     """
 
     experiment: str
@@ -435,12 +453,21 @@ class Settings:
     configs: int
     rounds: int
     seed: int
-    robot_beta: float
+    robot_betas: tuple[float, ...]
     info_gain_weight: float
     learning_starts_round: int
     humans_may_noop: bool
     counts: tuple[int, ...]
     given: tuple[DeclutterConfig, ...] = ()
+    metric: str = "optimum"
+    pedagogic_model: str = "conditioned"
+
+
+METRICS = ("optimum", "baseline")
+"""``optimum``: the paper's % of optimal; ``baseline``: the share of the gap from always waiting to it."""
+
+BASELINE_ROBOT = "wait"
+"""The robot the ``baseline`` metric measures against."""
 
 
 def settings_for(
@@ -448,7 +475,7 @@ def settings_for(
 ) -> Settings:
     """The settings of ``experiment`` under ``preset``, with any field replaced by ``overrides``.
 
-    The robot settings (``robot_beta``, ``info_gain_weight``, ``learning_starts_round``,
+    The robot settings (``robot_betas``, ``info_gain_weight``, ``learning_starts_round``,
     ``humans_may_noop``) come from the preset unless the experiment fixes them or an override
     names them. ``ValueError`` for an unknown domain, preset or field.
     """
@@ -470,7 +497,7 @@ def settings_for(
         configs=experiment.configs,
         rounds=experiment.rounds,
         seed=seed,
-        robot_beta=rewards.robot_beta if experiment.robot_beta is None else experiment.robot_beta,
+        robot_betas=(rewards.robot_beta,) if experiment.robot_betas is None else experiment.robot_betas,
         info_gain_weight=rewards.info_gain_weight,
         learning_starts_round=rewards.learning_starts_round,
         humans_may_noop=rewards.humans_may_noop,
@@ -519,7 +546,10 @@ def check_settings(settings: Settings) -> dict[str, str]:
     _check_names("human model", settings.humans, HUMANS)
     _check_numbers("human beta", settings.betas, lambda b: check_beta(b, allow_infinite=True))
     _check_numbers("lambda", settings.lambdas, check_lambda)
-    check_beta(settings.robot_beta, allow_infinite=False)
+    _check_numbers("robot beta", settings.robot_betas, lambda b: check_beta(b, allow_infinite=False))
+    if settings.metric not in METRICS:
+        raise ValueError(f"unknown metric {settings.metric!r}; choose one of {list(METRICS)}")
+    check_pedagogic_model(settings.pedagogic_model)
     if not (settings.info_gain_weight >= 0 and math.isfinite(settings.info_gain_weight)):
         raise ValueError(
             f"the information-gain weight must be finite and >= 0, got {settings.info_gain_weight}"
@@ -546,19 +576,49 @@ def check_settings(settings: Settings) -> dict[str, str]:
         )
     elif sum(settings.counts) == 0:
         raise ValueError("counts must put at least one object on the table")
-    config = configurations(settings, stop=1)[0]
-    game = domain.build(config, domain.presets[settings.preset])
+    games = [(domain.build(c, domain.presets[settings.preset]), c) for c in configurations(settings)]
+    for index, (game, config) in enumerate(games):
+        check_scorable(settings, game, domain.true_hypothesis(config), index)
+    game, config = games[0]
     theta = domain.true_hypothesis(config)
-    shared = shared_parameters(game, settings)
     labels = {}
-    for robot_name, lam in itertools.product(settings.robots, settings.lambdas):
-        parameters = robot_parameters(robot_name, settings, lam, shared)
-        robot = make_robot(robot_name, game, seed=0, interaction_rounds=settings.rounds, **parameters)
-        labels[robot_name] = robot.name
-    for human_name, beta in itertools.product(settings.humans, settings.betas):
-        parameters = human_parameters(human_name, settings, shared)
-        make_human(human_name, game, theta, beta=beta, may_noop=settings.humans_may_noop, **parameters)
+    for robot_beta in settings.robot_betas:
+        shared = shared_parameters(game, settings, robot_beta)
+        for robot_name, lam in itertools.product(settings.robots, settings.lambdas):
+            parameters = robot_parameters(robot_name, settings, lam, robot_beta, shared)
+            labels[robot_name] = make_robot(
+                robot_name, game, seed=0, interaction_rounds=settings.rounds, **parameters
+            ).name
+        for human_name, beta in itertools.product(settings.humans, settings.betas):
+            parameters = human_parameters(human_name, settings, robot_beta, shared)
+            make_human(human_name, game, theta, beta=beta, may_noop=settings.humans_may_noop, **parameters)
     return labels
+
+
+def check_scorable(settings: Settings, game: ICPLGame, theta: int, index: int) -> None:
+    """Raise ``ValueError`` unless the run's metric can score every round of configuration ``index``.
+
+    ``optimum`` needs ``R* + c > 0``. ``baseline`` needs ``R* > B`` for the return ``B`` of any
+    round with a robot that always waits; it holds for every such round when it holds for the best
+    one, ``optimal_return(game, theta, robot_action=No-Op)``, which is checked here.
+    """
+    optimum = optimal_return(game, theta)
+    where = f"configuration {index + 1}"
+    if settings.metric == "optimum" and not optimum + game.metric_offset > 0:
+        raise ValueError(
+            f"{where} cannot be scored: its optimum {optimum:g} (+ offset {game.metric_offset:g}) "
+            "is not positive, so % of optimal is undefined (try --metric baseline)"
+        )
+    if settings.metric == "baseline":
+        noop = game.robot_noop
+        if noop is None or not game.available_robot[:, noop].all():
+            raise ValueError(f"{where} cannot be scored against a robot that always waits: it has no No-Op")
+        waiting = optimal_return(game, theta, robot_action=noop)
+        if not optimum > waiting:
+            raise ValueError(
+                f"{where} cannot be scored against the baseline: a robot that always waits can reach "
+                f"the optimum {optimum:g}"
+            )
 
 
 def _accepted(factory: Callable[..., Any], candidates: Mapping[str, Any]) -> dict[str, Any]:
@@ -566,46 +626,50 @@ def _accepted(factory: Callable[..., Any], candidates: Mapping[str, Any]) -> dic
     return {key: value for key, value in candidates.items() if key in accepted}
 
 
-def shared_parameters(game: ICPLGame, settings: Settings) -> dict[str, Any]:
-    """What the players of one configuration share: the pragmatic-pedagogic ``solution``.
+def shared_parameters(game: ICPLGame, settings: Settings, robot_beta: float) -> dict[str, Any]:
+    """What the players of one configuration share at one robot ``β``: the pragmatic-pedagogic ``solution``.
 
     The Prag-Ped robot and the pedagogic human reason with the same solution (built for the
-    robots' ``β``); it is a cache of solved nodes, so sharing it across the games of a
-    configuration only saves time. It is built only when a robot or human takes it.
+    robots' ``β`` and the run's ``pedagogic_model``); it is a cache of solved nodes, so sharing it
+    across the games of a configuration only saves time. It is built only when a robot or human
+    takes it.
     """
     takers = [ROBOTS[r] for r in settings.robots] + [HUMANS[h] for h in settings.humans]
     if not any("solution" in inspect.signature(f).parameters for f in takers):
         return {}
-    return {"solution": PragPedSolution(game, settings.robot_beta, DEFAULT_LOOKAHEAD)}
+    return {"solution": PragPedSolution(game, robot_beta, DEFAULT_LOOKAHEAD, settings.pedagogic_model)}
 
 
 def robot_parameters(
-    name: str, settings: Settings, lam: float, shared: Mapping[str, Any] | None = None
+    name: str, settings: Settings, lam: float, robot_beta: float, shared: Mapping[str, Any] | None = None
 ) -> dict[str, Any]:
     """The settings robot ``name`` takes, by the keyword arguments its factory accepts.
 
     Candidates are ``lam``, ``beta`` (the robot's ``β``), ``info_gain_weight``,
-    ``learning_starts_round`` and the ``shared`` objects; a robot without an information-gain
-    term (BaL) gets no weight, one without ``λ`` (Prag-Ped) no ``λ``.
+    ``learning_starts_round``, ``pedagogic_model`` and the ``shared`` objects; a robot without an
+    information-gain term (BaL) gets no weight, one without ``λ`` (Prag-Ped) no ``λ``.
     """
     candidates = {
         "lam": lam,
-        "beta": settings.robot_beta,
+        "beta": robot_beta,
         "info_gain_weight": settings.info_gain_weight,
         "learning_starts_round": settings.learning_starts_round,
+        "pedagogic_model": settings.pedagogic_model,
         **(shared or {}),
     }
     return _accepted(ROBOTS[name], candidates)
 
 
 def human_parameters(
-    name: str, settings: Settings, shared: Mapping[str, Any] | None = None
+    name: str, settings: Settings, robot_beta: float, shared: Mapping[str, Any] | None = None
 ) -> dict[str, Any]:
     """The extra settings human model ``name`` takes: the robots' ``β`` as ``model_beta`` and ``shared``.
 
-    The pedagogic human models the Prag-Ped robot, so its model's ``β`` is the robots'.
+    The pedagogic human models the Prag-Ped robot, so its model's ``β`` is the robots' and its
+    reading the run's ``pedagogic_model``.
     """
-    return _accepted(HUMANS[name], {"model_beta": settings.robot_beta, **(shared or {})})
+    candidates = {"model_beta": robot_beta, "pedagogic_model": settings.pedagogic_model, **(shared or {})}
+    return _accepted(HUMANS[name], candidates)
 
 
 # -- running ----------------------------------------------------------------------------------
@@ -622,6 +686,16 @@ def _label(text: str) -> int:
 
 def _sequence(seed: int, index: int, *labels: str) -> np.random.SeedSequence:
     return np.random.SeedSequence([seed, index, *(_label(label) for label in labels)])
+
+
+def game_stream(seed: int, index: int, human: str, beta: float) -> np.random.SeedSequence:
+    """The stream of configuration ``index``'s games with ``human`` at ``β``, the same for every robot."""
+    return _sequence(seed, index, "game", human, format_beta(beta))
+
+
+def robot_seed(seed: int, index: int, robot: str) -> int:
+    """The tie-breaking seed of robot ``robot`` in configuration ``index``."""
+    return int(_sequence(seed, index, "robot", robot).generate_state(1)[0])
 
 
 def configurations(settings: Settings, *, stop: int | None = None) -> tuple[Any, ...]:
@@ -643,17 +717,29 @@ def configurations(settings: Settings, *, stop: int | None = None) -> tuple[Any,
 
 @dataclass(frozen=True)
 class GameRow:
-    """One round of one game: which game, its team return and the configuration's optimum."""
+    """One round of one game: which game, its team return, the configuration's optimum and the metric.
+
+    ``steps`` is the round's length and ``stalled`` whether it was cut at the horizon before the
+    task was done. ``decisions`` counts the robot's decisions and ``departures`` those its
+    information-gain term changed (``Decision.departs``; ``None`` for a robot without one).
+    ``baseline`` is the always-wait robot's return in the same round under the ``baseline``
+    metric, else ``None``; ``fraction`` is the run's metric.
+    """
 
     config: int
     robot: str
     human: str
     beta: float
+    robot_beta: float
     lam: float
     round: int
     team_return: float
     optimum: float
     fraction: float
+    steps: int
+    stalled: bool
+    departures: int | None
+    baseline: float | None = None
 
 
 @dataclass(frozen=True)
@@ -666,76 +752,170 @@ class ConfigurationResult:
     rows: tuple[GameRow, ...]
 
 
-def run_configuration(settings: Settings, index: int, config: Any) -> ConfigurationResult:
-    """Play every robot x human x ``β`` x ``λ`` game of configuration ``index`` for ``rounds`` rounds.
+def _plain(parameters: Mapping[str, Any]) -> tuple[tuple[str, Any], ...]:
+    """The parameters that make a player what it is: all but the shared cache (``solution``)."""
+    return tuple(sorted((k, v) for k, v in parameters.items() if k != "solution"))
 
-    Rounds are numbered from 1. The result depends only on ``settings``, ``index`` and ``config``.
+
+def _rows(
+    key: tuple[int, str, str, float, float, float],
+    result: InteractionResult,
+    baseline: InteractionResult | None,
+) -> list[GameRow]:
+    """One ``GameRow`` per round of ``result``, scored by ``fraction_of_optimal`` or against ``baseline``."""
+    index, robot, human, beta, robot_beta, lam = key
+    rows = []
+    for r, played in enumerate(result.rounds):
+        if baseline is None:
+            fraction, base = (
+                fraction_of_optimal(played.team_return, result.optimum, offset=result.metric_offset),
+                None,
+            )
+        else:
+            base = baseline.rounds[r].team_return
+            fraction = fraction_of_baseline_gap(played.team_return, result.optimum, base)
+        departs = [record.decision.departs for record in played.steps]
+        departures = None if any(d is None for d in departs) else sum(bool(d) for d in departs)
+        rows.append(
+            GameRow(
+                *(index, robot, human, beta, robot_beta, lam, r + 1),
+                team_return=played.team_return,
+                optimum=result.optimum,
+                fraction=float(fraction),
+                steps=len(played.steps),
+                stalled=not played.ended,
+                departures=departures,
+                baseline=base,
+            )
+        )
+    return rows
+
+
+def run_configuration(settings: Settings, index: int, config: Any) -> ConfigurationResult:
+    """Play every robot x human x ``β`` x robot ``β`` x ``λ`` game of configuration ``index``.
+
+    Each game lasts ``rounds`` rounds, numbered from 1. A robot that takes neither ``β`` nor
+    anything else that differs between robot ``β`` values (MaxEnt), paired with a human that does
+    not model the robot, plays the same game at every robot ``β``: it is played once and its rows
+    repeated. Under the ``baseline`` metric the always-wait robot plays every human too. The
+    result depends only on ``settings``, ``index`` and ``config``.
     """
     domain = get_domain(settings.domain)
     game = domain.build(config, domain.presets[settings.preset])
     theta = domain.true_hypothesis(config)
-    shared = shared_parameters(game, settings)
-    rows: list[GameRow] = []
-    for human_name, beta in itertools.product(settings.humans, settings.betas):
-        parameters = human_parameters(human_name, settings, shared)
-        human = make_human(
-            human_name, game, theta, beta=beta, may_noop=settings.humans_may_noop, **parameters
-        )
-        stream = _sequence(settings.seed, index, "game", human_name, format_beta(beta))
-        for robot_name, lam in itertools.product(settings.robots, settings.lambdas):
-            robot_seed = int(_sequence(settings.seed, index, "robot", robot_name).generate_state(1)[0])
+    played: dict[tuple[Any, ...], InteractionResult] = {}
+
+    def play(
+        robot_name: str,
+        robot_kwargs: dict[str, Any],
+        human_name: str,
+        beta: float,
+        human_kwargs: dict[str, Any],
+    ) -> InteractionResult:
+        key = (robot_name, _plain(robot_kwargs), human_name, beta, _plain(human_kwargs))
+        if key not in played:
+            human = make_human(
+                human_name, game, theta, beta=beta, may_noop=settings.humans_may_noop, **human_kwargs
+            )
             robot = make_robot(
                 robot_name,
                 game,
-                seed=robot_seed,
+                seed=robot_seed(settings.seed, index, robot_name),
                 interaction_rounds=settings.rounds,
-                **robot_parameters(robot_name, settings, lam, shared),
+                **robot_kwargs,
             )
-            result = interact(
+            stream = game_stream(settings.seed, index, human_name, beta)
+            played[key] = interact(
                 game, theta, robot, human, rounds=settings.rounds, rng=np.random.default_rng(stream)
             )
-            rows.extend(
-                GameRow(index, robot_name, human_name, beta, lam, r, float(ret), result.optimum, float(frac))
-                for r, (ret, frac) in enumerate(zip(result.returns, result.fractions, strict=True), start=1)
-            )
+        return played[key]
+
+    rows: list[GameRow] = []
+    for human_name, beta in itertools.product(settings.humans, settings.betas):
+        for robot_beta in settings.robot_betas:
+            shared = shared_parameters(game, settings, robot_beta)
+            human_kwargs = human_parameters(human_name, settings, robot_beta, shared)
+            baseline = None
+            if settings.metric == "baseline":
+                wait_kwargs = robot_parameters(BASELINE_ROBOT, settings, PAPER_LAMBDA, robot_beta, shared)
+                baseline = play(BASELINE_ROBOT, wait_kwargs, human_name, beta, human_kwargs)
+            for robot_name, lam in itertools.product(settings.robots, settings.lambdas):
+                robot_kwargs = robot_parameters(robot_name, settings, lam, robot_beta, shared)
+                result = play(robot_name, robot_kwargs, human_name, beta, human_kwargs)
+                rows.extend(_rows((index, robot_name, human_name, beta, robot_beta, lam), result, baseline))
     human_values, robot_values = domain.values(config)
     return ConfigurationResult(index, human_values, robot_values, tuple(rows))
 
 
+SummaryKey = tuple[str, str, float, float, float, int]
+"""``(robot, human, β, robot β, λ, round)``: one cell of a run's summary."""
+
+
+def _key(row: GameRow) -> SummaryKey:
+    return (row.robot, row.human, row.beta, row.robot_beta, row.lam, row.round)
+
+
+def _cells(settings: Settings) -> Iterator[SummaryKey]:
+    """Every summary cell, ordered as the settings list robots, humans, ``β``, robot ``β``, ``λ``, rounds."""
+    return itertools.product(
+        settings.robots,
+        settings.humans,
+        settings.betas,
+        settings.robot_betas,
+        settings.lambdas,
+        range(1, settings.rounds + 1),
+    )
+
+
+def _mean_and_sem(values: Sequence[float]) -> tuple[float, float | None]:
+    n = len(values)
+    sem = float(np.std(values, ddof=1) / math.sqrt(n)) if n > 1 else None
+    return float(np.mean(values)), sem
+
+
 @dataclass(frozen=True)
 class SummaryRow:
-    """The fraction of optimal of one robot, human, ``β``, ``λ`` and round over configurations.
+    """The metric of one robot, human, ``β``, robot ``β``, ``λ`` and round over configurations.
 
     ``sem`` is the standard error of the mean (sample standard deviation over ``sqrt(n)``);
-    ``None`` when ``n == 1``.
+    ``None`` when ``n == 1``. ``stalled`` is the share of those rounds cut at the horizon before
+    the task was done. ``departed`` is the share of the rounds in which the robot's information-
+    gain term changed at least one of its decisions, and ``departures`` the share of its decisions
+    it changed (``None`` for a robot without such a term).
     """
 
     robot: str
     human: str
     beta: float
+    robot_beta: float
     lam: float
     round: int
     mean: float
     sem: float | None
     n: int
+    stalled: float
+    departed: float | None = None
+    departures: float | None = None
 
 
 def summarize(settings: Settings, results: Sequence[ConfigurationResult]) -> tuple[SummaryRow, ...]:
-    """Mean and standard error of the fraction of optimal, ordered as the settings list them."""
-    groups: dict[tuple[str, str, float, float, int], list[float]] = {}
+    """Mean and standard error of the metric per cell, ordered as the settings list them."""
+    groups: dict[SummaryKey, list[GameRow]] = {}
     for result in results:
         for row in result.rows:
-            groups.setdefault((row.robot, row.human, row.beta, row.lam, row.round), []).append(row.fraction)
+            groups.setdefault(_key(row), []).append(row)
     summary = []
-    for robot, human, beta, lam, r in itertools.product(
-        settings.robots, settings.humans, settings.betas, settings.lambdas, range(1, settings.rounds + 1)
-    ):
-        values = groups.get((robot, human, beta, lam, r))
-        if not values:
+    for cell in _cells(settings):
+        rows = groups.get(cell)
+        if not rows:
             continue
-        n = len(values)
-        sem = float(np.std(values, ddof=1) / math.sqrt(n)) if n > 1 else None
-        summary.append(SummaryRow(robot, human, beta, lam, r, float(np.mean(values)), sem, n))
+        mean, sem = _mean_and_sem([row.fraction for row in rows])
+        stalled = sum(row.stalled for row in rows) / len(rows)
+        departed = departures = None
+        if all(row.departures is not None for row in rows):
+            departed = sum(bool(row.departures) for row in rows) / len(rows)
+            departures = sum(row.departures or 0 for row in rows) / sum(row.steps for row in rows)
+        summary.append(SummaryRow(*cell, mean, sem, len(rows), stalled, departed, departures))
     return tuple(summary)
 
 
@@ -747,19 +927,21 @@ WHOLE_GAME = 0
 
 @dataclass(frozen=True)
 class PairedRow:
-    """``robot - baseline`` in fraction of optimal, taken configuration by configuration.
+    """``robot`` minus ``versus`` in the run's metric, taken configuration by configuration.
 
     The two robots of a row met the same configurations and the same stream of human choices
     (common random numbers, see the module docstring), so the difference per configuration is
-    the effect of the robot alone. ``round`` is 1-based, or ``WHOLE_GAME`` for the mean over a
-    game's rounds. ``differ`` counts the configurations in which the two returns differ (in that
-    round, or in any round for the whole game); ``sem`` is ``None`` when ``n == 1``.
+    the effect of the robot alone. ``robot`` is listed before ``versus`` in the settings.
+    ``round`` is 1-based, or ``WHOLE_GAME`` for the mean over a game's rounds. ``differ`` counts
+    the configurations in which the two returns differ (in that round, or in any round for the
+    whole game); ``sem`` is ``None`` when ``n == 1``.
     """
 
     robot: str
-    baseline: str
+    versus: str
     human: str
     beta: float
+    robot_beta: float
     lam: float
     round: int
     mean: float
@@ -769,38 +951,35 @@ class PairedRow:
 
 
 def paired_summary(settings: Settings, results: Sequence[ConfigurationResult]) -> tuple[PairedRow, ...]:
-    """Every pair of robots, each against those listed after it, per human, ``β``, ``λ`` and round."""
-    fraction: dict[tuple[str, str, float, float, int, int], float] = {}
-    returns: dict[tuple[str, str, float, float, int, int], float] = {}
-    for result in results:
-        for row in result.rows:
-            key = (row.robot, row.human, row.beta, row.lam, row.round, row.config)
-            fraction[key] = row.fraction
-            returns[key] = row.team_return
+    """Every two robots, each against those listed after it, per human, ``β``, robot ``β``, ``λ``, round."""
+    by_game = {(row.config, *_key(row)): row for result in results for row in result.rows}
     configs = sorted({result.index for result in results})
     rounds = range(1, settings.rounds + 1)
-    rows = []
-    for (i, robot), baseline in itertools.product(enumerate(settings.robots), settings.robots):
-        if baseline not in settings.robots[i + 1 :]:
-            continue
-        for human, beta, lam in itertools.product(settings.humans, settings.betas, settings.lambdas):
+    out = []
+    for robot, versus in itertools.combinations(settings.robots, 2):
+        cells = itertools.product(settings.humans, settings.betas, settings.robot_betas, settings.lambdas)
+        for human, beta, robot_beta, lam in cells:
             per_round: dict[int, list[float]] = {r: [] for r in (WHOLE_GAME, *rounds)}
             differ = dict.fromkeys(per_round, 0)
             for c in configs:
-                keys = [((robot, human, beta, lam, r, c), (baseline, human, beta, lam, r, c)) for r in rounds]
-                if not all(a in fraction and b in fraction for a, b in keys):
+                pairs = [
+                    (
+                        by_game.get((c, robot, human, beta, robot_beta, lam, r)),
+                        by_game.get((c, versus, human, beta, robot_beta, lam, r)),
+                    )
+                    for r in rounds
+                ]
+                if not all(a is not None and b is not None for a, b in pairs):
                     continue
-                for r, (a, b) in zip(rounds, keys, strict=True):
-                    per_round[r].append(fraction[a] - fraction[b])
-                    differ[r] += returns[a] != returns[b]
-                per_round[WHOLE_GAME].append(float(np.mean([fraction[a] - fraction[b] for a, b in keys])))
-                differ[WHOLE_GAME] += any(returns[a] != returns[b] for a, b in keys)
+                played = [(a, b) for a, b in pairs if a is not None and b is not None]
+                for r, (a, b) in zip(rounds, played, strict=True):
+                    per_round[r].append(a.fraction - b.fraction)
+                    differ[r] += a.team_return != b.team_return
+                per_round[WHOLE_GAME].append(float(np.mean([a.fraction - b.fraction for a, b in played])))
+                differ[WHOLE_GAME] += any(a.team_return != b.team_return for a, b in played)
             for r, values in per_round.items():
-                if not values:
-                    continue
-                n = len(values)
-                sem = float(np.std(values, ddof=1) / math.sqrt(n)) if n > 1 else None
-                rows.append(
-                    PairedRow(robot, baseline, human, beta, lam, r, float(np.mean(values)), sem, n, differ[r])
-                )
-    return tuple(rows)
+                if values:
+                    mean, sem = _mean_and_sem(values)
+                    cell = (robot, versus, human, beta, robot_beta, lam, r)
+                    out.append(PairedRow(*cell, mean, sem, len(values), differ[r]))
+    return tuple(out)

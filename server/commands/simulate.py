@@ -2,8 +2,10 @@
 
 Every option is read and checked (``study.experiments.check_settings``, the config file, the
 output folder) before the first game is played; a bad one exits with status 2 and a one-line
-message. Options a user does not give come from the named experiment, then from the reward
-preset (robot ``β``, information-gain weight, first learning round, whether humans may No-Op).
+message, including a configuration the chosen metric cannot score. Options a user does not give
+come from the named experiment, then from the reward preset (robot ``β``, information-gain weight,
+first learning round, whether humans may No-Op). ``--study`` takes the task (preset, layout,
+rounds) and each simulated participant's rewards from a study file, drawn as the server draws them.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from datetime import UTC, datetime
 from typing import Any, TypeVar
 
 from server.simulation.figures import write_figures
-from server.simulation.inputs import read_config_file
+from server.simulation.inputs import read_config_file, read_study
 from server.simulation.outputs import final_round_table, paired_table, write_results
 from server.simulation.progress import ProgressBar, format_duration
 from server.simulation.runner import ClusterError, check_cluster, run_all, where
@@ -35,6 +37,7 @@ from study.experiments import (
     format_beta,
     get_domain,
     get_experiment,
+    paired_summary,
     settings_for,
     summarize,
 )
@@ -50,11 +53,14 @@ examples:
   icpl simulate --experiment figures2-3 --cluster tcp://scheduler.example.org:8786
   icpl simulate --robots bal,baisl --humans optimistic --betas inf,1 --lambdas 0.9 --rounds 3
   icpl simulate --config-file same-preference.json --robots bal,baisl
+  icpl simulate --experiment figure9 --metric baseline
+  icpl simulate --study server/studies/pilot.toml --robots bal,baisl --robot-betas 1,5 --configs 200
 
 A config file is a JSON list of objects with "human_values", "robot_values" and "counts" (one
 entry per object type: heavy fragile, heavy non-fragile, light fragile) and optionally
 "hypotheses" (a list of candidate human value vectors; default: the permutations of
 human_values). Lists on the command line are comma-separated; a beta is "inf" or a number.
+With --study, --configs is the number of simulated participants (default 100).
 """
 
 
@@ -92,12 +98,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     what.add_argument("--betas", metavar="LIST", help="human β values, 'inf' (rational) or numbers")
     what.add_argument("--configs", metavar="N", help="number of random configurations")
     what.add_argument("--config-file", metavar="FILE", help="run the configurations in this JSON file")
+    what.add_argument(
+        "--study", metavar="FILE", help="the task and participants' rewards of this study file (decluttering)"
+    )
     what.add_argument("--counts", metavar="LIST", help="objects per type at the start of a round")
     what.add_argument("--rounds", metavar="N", help="rounds of interaction per game")
     science = parser.add_argument_group("rewards and robot settings (default: the preset's)")
     science.add_argument("--preset", metavar="NAME", help="reward preset: paper or authors-code")
     science.add_argument("--lambdas", "--lambda", metavar="LIST", help="BIRL λ values in (0.5, 1] (0.9)")
-    science.add_argument("--robot-beta", metavar="X", help="the robots' model of the human's β")
+    science.add_argument(
+        "--robot-betas", "--robot-beta", metavar="LIST", help="the robots' model of the human's β, swept"
+    )
+    science.add_argument(
+        "--pedagogic-model", metavar="NAME", help="Prag-Ped's human model: conditioned (default) or marginal"
+    )
+    science.add_argument(
+        "--metric", metavar="NAME", help="optimum (the paper's % of optimal) or baseline (vs always waiting)"
+    )
     science.add_argument("--info-gain-weight", metavar="X", help="weight of BaISL's information gain")
     science.add_argument(
         "--learning-starts-round", metavar="N", help="first round that updates beliefs (0-based)"
@@ -155,10 +172,14 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         overrides["lambdas"] = _numbers(args.lambdas, "λ", float)
     if args.counts is not None:
         overrides["counts"] = _numbers(args.counts, "an object count", int)
+    if args.robot_betas is not None:
+        overrides["robot_betas"] = _numbers(args.robot_betas, "a robot β", float)
+    for option in ("metric", "pedagogic_model"):
+        if getattr(args, option) is not None:
+            overrides[option] = getattr(args, option).strip()
     for option, what, kind in (
         ("configs", "--configs", int),
         ("rounds", "--rounds", int),
-        ("robot_beta", "--robot-beta", float),
         ("info_gain_weight", "--info-gain-weight", float),
         ("learning_starts_round", "--learning-starts-round", int),
     ):
@@ -189,7 +210,7 @@ def _typed_command(args: argparse.Namespace) -> str:
 
 
 def _resolved_command(
-    plan_settings: Settings, out: pathlib.Path, workers: int, config_file: str | None
+    plan_settings: Settings, out: pathlib.Path, workers: int, config_file: str | None, study: str | None
 ) -> str:
     s = plan_settings
     words = ["icpl", NAME]
@@ -204,10 +225,13 @@ def _resolved_command(
         f"--lambdas={','.join(f'{lam:g}' for lam in s.lambdas)}",
     ]
     words += [f"--config-file={config_file}"] if config_file else [f"--configs={s.configs}"]
+    words += [f"--study={study}"] if study else []
     words += [
-        *([f"--counts={','.join(map(str, s.counts))}"] if s.counts else []),
+        *([f"--counts={','.join(map(str, s.counts))}"] if s.counts and not study else []),
         f"--rounds={s.rounds}",
-        f"--robot-beta={s.robot_beta:g}",
+        f"--robot-betas={','.join(format_beta(b) for b in s.robot_betas)}",
+        f"--metric={s.metric}",
+        f"--pedagogic-model={s.pedagogic_model}",
         f"--info-gain-weight={s.info_gain_weight:g}",
         f"--learning-starts-round={s.learning_starts_round}",
         "--humans-may-noop" if s.humans_may_noop else "--no-humans-may-noop",
@@ -223,13 +247,21 @@ def plan(args: argparse.Namespace) -> Plan:
     try:
         experiment = get_experiment(args.experiment) if args.experiment else custom_experiment()
         overrides = _overrides(args)
+        seed = 0 if args.seed is None else _number(args.seed, "--seed", int)
+        preset = args.preset
         if args.config_file is not None:
-            if "configs" in overrides:
-                raise OptionError("give either --configs or --config-file, not both")
+            if "configs" in overrides or args.study is not None:
+                raise OptionError("give --config-file alone, without --configs or --study")
             domain = get_domain(overrides.get("domain", experiment.domain))
             overrides["given"] = read_config_file(pathlib.Path(args.config_file), domain)
-        seed = 0 if args.seed is None else _number(args.seed, "--seed", int)
-        settings = settings_for(experiment, preset=args.preset, seed=seed, **overrides)
+        if args.study is not None:
+            if "counts" in overrides or overrides.get("domain", "declutter") != "declutter":
+                raise OptionError("--study sets the decluttering layout; give no --counts or --domain")
+            task = read_study(pathlib.Path(args.study), overrides.pop("configs", 100), seed)
+            overrides["given"] = task.configurations
+            overrides.setdefault("rounds", task.rounds)
+            preset = task.preset if preset is None else preset
+        settings = settings_for(experiment, preset=preset, seed=seed, **overrides)
         labels = check_settings(settings)
         workers = (os.cpu_count() or 1) if args.workers is None else _number(args.workers, "--workers", int)
         if workers < 1:
@@ -244,7 +276,7 @@ def plan(args: argparse.Namespace) -> Plan:
     _check_out(out)
     commands = {
         "as typed": _typed_command(args),
-        "fully resolved": _resolved_command(settings, out, workers, args.config_file),
+        "fully resolved": _resolved_command(settings, out, workers, args.config_file, args.study),
     }
     if args.cluster is not None:
         commands["fully resolved"] += f" --cluster={shlex.quote(args.cluster)}"
@@ -270,7 +302,7 @@ def _list_experiments() -> str:
         lines.append(
             f"{'':<11} --domain {e.domain} --robots {','.join(e.robots)} --humans {','.join(e.humans)} "
             f"--betas {betas} --lambdas {lambdas} --configs {e.configs} --rounds {e.rounds}"
-            + (f" --robot-beta {e.robot_beta:g}" if e.robot_beta is not None else "")
+            + (f" --robot-betas {','.join(format_beta(b) for b in e.robot_betas)}" if e.robot_betas else "")
         )
     return "\n".join(lines)
 
@@ -281,8 +313,8 @@ def execute(p: Plan) -> float:
     workers = min(p.workers, s.configs)
     print(
         f"{s.experiment}: {s.configs} configuration(s) x {len(s.robots)} robot(s) x {len(s.humans)} human(s) "
-        f"x {len(s.betas)} β x {len(s.lambdas)} λ x {s.rounds} round(s) ({s.domain}, preset {s.preset}) "
-        f"on {where(workers, p.cluster)}",
+        f"x {len(s.betas)} β x {len(s.robot_betas)} robot β x {len(s.lambdas)} λ x {s.rounds} round(s) "
+        f"({s.domain}, preset {s.preset}) on {where(workers, p.cluster)}",
         file=sys.stderr,
     )
     started = time.monotonic()
@@ -292,6 +324,7 @@ def execute(p: Plan) -> float:
             s, configurations(s), workers=p.workers, cluster=p.cluster, on_done=bar.update if bar else None
         )
     summary = summarize(s, results)
+    differences = paired_summary(s, results)
     wall = time.monotonic() - started
     run_record = {
         "experiment": s.experiment,
@@ -307,15 +340,16 @@ def execute(p: Plan) -> float:
         settings=s,
         results=results,
         summary=summary,
+        differences=differences,
         labels=p.labels,
         commands=p.commands,
         run=run_record,
     )
     files += write_figures(p.out, s, summary, p.labels, name=p.figure if p.figure != "-" else s.experiment)
     print(final_round_table(s, summary, p.labels))
-    paired = paired_table(s, results, p.labels)
-    if paired:
-        print(paired)
+    table = paired_table(s, differences, p.labels)
+    if table:
+        print(table)
     print(
         f"played in {format_duration(wall)} ({wall:.1f} s); wrote {len(files)} files to {p.out}",
         file=sys.stderr,

@@ -2,12 +2,13 @@
 
 Error bars are one standard error over configurations. Figures are drawn on a bare
 ``matplotlib.figure.Figure`` (the Agg renderer, no pyplot and no display). A run gets one
-by-round figure per human ``β`` and ``λ``; a run over several ``λ`` (Figure 7) or several ``β``
-(Figure 8) also gets the final round plotted against that parameter.
+by-round figure per human ``β``, robot ``β`` and ``λ``; a run over several ``λ`` (Figure 7) or
+several ``β`` (Figure 8) also gets the final round plotted against that parameter, per robot ``β``.
 """
 
 from __future__ import annotations
 
+import itertools
 import pathlib
 from collections.abc import Mapping, Sequence
 
@@ -22,6 +23,7 @@ COLORS = {
     "pragped": "tab:green",
     "maxent": "tab:red",
     "bapl": "tab:purple",
+    "wait": "tab:gray",
 }
 
 
@@ -32,9 +34,11 @@ def _panels(settings: Settings, title: str) -> tuple[Figure, list[Axes]]:
     figure.suptitle(title, fontsize=10)
     for ax, human in zip(axes, settings.humans, strict=True):
         ax.set_title(f"{human} human")
-        ax.set_ylim(0, 105)
+        if settings.metric == "optimum":
+            ax.set_ylim(0, 105)
         ax.grid(axis="y", alpha=0.3)
-    axes[0].set_ylabel("% of optimal reward")
+    optimum = settings.metric == "optimum"
+    axes[0].set_ylabel("% of optimal reward" if optimum else "% of the gap from waiting to optimal")
     return figure, axes
 
 
@@ -44,6 +48,18 @@ def _pick(summary: Sequence[SummaryRow], **fields: object) -> list[SummaryRow]:
 
 def _percent(rows: Sequence[SummaryRow]) -> tuple[list[float], list[float]]:
     return [100 * r.mean for r in rows], [100 * (r.sem or 0.0) for r in rows]
+
+
+_NAMES = {"beta": "human β", "robot_beta": "robot β", "lam": "λ"}
+
+
+def _describe(cell: Mapping[str, float]) -> str:
+    return ", ".join(f"{_NAMES[k]} = {format_beta(v)}" for k, v in cell.items())
+
+
+def _slug(cell: Mapping[str, float]) -> str:
+    words = {"beta": "beta", "robot_beta": "robot-beta", "lam": "lambda"}
+    return "_".join(f"{words[k]}-{format_beta(v)}" for k, v in cell.items())
 
 
 def _title(settings: Settings, figure: str, what: str) -> str:
@@ -57,15 +73,14 @@ def _rounds_figure(
     settings: Settings,
     summary: Sequence[SummaryRow],
     labels: Mapping[str, str],
-    beta: float,
-    lam: float,
+    cell: Mapping[str, float],
     name: str,
 ) -> Figure:
-    figure, axes = _panels(settings, _title(settings, name, f"human β = {format_beta(beta)}, λ = {lam:g}"))
+    figure, axes = _panels(settings, _title(settings, name, _describe(cell)))
     width = 0.8 / len(settings.robots)
     for ax, human in zip(axes, settings.humans, strict=True):
         for k, robot in enumerate(settings.robots):
-            rows = _pick(summary, robot=robot, human=human, beta=beta, lam=lam)
+            rows = _pick(summary, robot=robot, human=human, **cell)
             means, errors = _percent(rows)
             color = COLORS.get(robot)
             if settings.rounds == 1:
@@ -97,9 +112,8 @@ def _sweep_figure(
     name: str,
 ) -> Figure:
     values = settings.lambdas if sweep == "lam" else settings.betas
-    fixed_text = ", ".join(f"{'λ' if k == 'lam' else 'human β'} = {format_beta(v)}" for k, v in fixed.items())
     figure, axes = _panels(
-        settings, _title(settings, name, f"final round (round {settings.rounds}), {fixed_text}")
+        settings, _title(settings, name, f"final round (round {settings.rounds}), {_describe(fixed)}")
     )
     for ax, human in zip(axes, settings.humans, strict=True):
         for robot in settings.robots:
@@ -137,25 +151,27 @@ def write_figures(
 ) -> list[pathlib.Path]:
     """Draw every figure of the run into ``out``; return the files written.
 
-    ``name`` heads each title (e.g. ``Figure 2``).
+    ``name`` heads each title (e.g. ``Figure 2``). Files are named by the cell they show, e.g.
+    ``rounds_beta-inf_robot-beta-1_lambda-0.9.png``.
     """
     written = []
-    for beta in settings.betas:
-        for lam in settings.lambdas:
-            path = out / f"rounds_beta-{format_beta(beta)}_lambda-{lam:g}.png"
-            _rounds_figure(settings, summary, labels, beta, lam, name).savefig(path, dpi=120)
-            written.append(path)
-    if len(settings.lambdas) > 1:
-        for beta in settings.betas:
-            path = out / f"final_by_lambda_beta-{format_beta(beta)}.png"
-            _sweep_figure(settings, summary, labels, sweep="lam", fixed={"beta": beta}, name=name).savefig(
-                path, dpi=120
-            )
-            written.append(path)
-    if len(settings.betas) > 1:
-        for lam in settings.lambdas:
-            path = out / f"final_by_beta_lambda-{lam:g}.png"
-            _sweep_figure(settings, summary, labels, sweep="beta", fixed={"lam": lam}, name=name).savefig(
+    for beta, robot_beta, lam in itertools.product(settings.betas, settings.robot_betas, settings.lambdas):
+        cell = {"beta": beta, "robot_beta": robot_beta, "lam": lam}
+        path = out / f"rounds_{_slug(cell)}.png"
+        _rounds_figure(settings, summary, labels, cell, name).savefig(path, dpi=120)
+        written.append(path)
+    for sweep, values, others in (
+        ("lam", settings.lambdas, ("beta", settings.betas)),
+        ("beta", settings.betas, ("lam", settings.lambdas)),
+    ):
+        if len(values) < 2:
+            continue
+        kind, choices = others
+        for value, robot_beta in itertools.product(choices, settings.robot_betas):
+            fixed = {kind: value, "robot_beta": robot_beta}
+            by = "lambda" if sweep == "lam" else "beta"
+            path = out / f"final_by_{by}_{_slug(fixed)}.png"
+            _sweep_figure(settings, summary, labels, sweep=sweep, fixed=fixed, name=name).savefig(
                 path, dpi=120
             )
             written.append(path)

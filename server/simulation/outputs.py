@@ -1,12 +1,15 @@
 """Write a run's results: ``results.json``, ``results.csv``, ``games.csv``, ``paired.csv``, ``command.txt``.
 
-``results.csv`` has one row per robot x human x ``β`` x ``λ`` x round with the mean and standard
-error of the fraction of optimal (rounds from 1, ``β`` written ``inf`` or a number, an empty
-``sem`` when there is a single configuration). ``games.csv`` has one row per configuration x robot
-x human x ``β`` x ``λ`` x round with the raw team return, the configuration's optimum and its human
-and robot values per type. ``paired.csv`` has, for every pair of robots (each against those listed
-after it), the mean and standard error of their difference configuration by configuration, per
-round and over the whole game (``round`` 0), with how many configurations' returns differ.
+``results.csv`` has one row per robot x human x ``β`` x robot ``β`` x ``λ`` x round with the mean
+and standard error of the metric (rounds from 1, ``β`` written ``inf`` or a number, an empty
+``sem`` when there is a single configuration), the share of stalled rounds and, for a robot with
+an information-gain term, the shares of rounds and of decisions that term changed.
+``games.csv`` has one row per configuration x robot x human x ``β`` x robot ``β`` x ``λ`` x round
+with the raw team return, the configuration's optimum, the round's length, whether it stalled,
+the always-wait baseline's return (``baseline`` metric) and the human and robot values per type.
+``paired.csv`` has, for every two robots (each against those listed after it), the mean and
+standard error of their differences configuration by configuration in each cell, per round and
+over the whole game (``round`` 0), with how many configurations' returns differ.
 ``results.json`` holds the tables with the settings, the command, the configurations and the wall
 time.
 """
@@ -29,18 +32,64 @@ from study.experiments import (
     SummaryRow,
     format_beta,
     get_domain,
-    paired_summary,
 )
 
-METRIC = (
-    "fraction of optimal per round = max(0, R + c) / (R* + c): R the round's composite team return, "
-    "R* the full-information optimum of the configuration, c the domain's metric offset "
-    "(0 for decluttering); a negative return counts as 0"
-)
+METRICS = {
+    "optimum": (
+        "fraction of optimal per round = max(0, R + c) / (R* + c): R the round's composite team return, "
+        "R* the full-information optimum of the configuration, c the domain's metric offset "
+        "(0 for decluttering, 100 for Team Space Fortress); a negative return counts as 0"
+    ),
+    "baseline": (
+        "share of the baseline gap per round = (R - B) / (R* - B): R the round's composite team return, "
+        "R* the full-information optimum of the configuration, B the return of a robot that always waits "
+        "with the same human in the same round (same stream of choices); not clipped, no offset"
+    ),
+}
 
-SUMMARY_COLUMNS = ("robot", "human", "beta", "lambda", "round", "mean", "sem", "n")
-PAIRED_COLUMNS = ("robot", "baseline", "human", "beta", "lambda", "round", "mean", "sem", "n", "differ")
-GAME_COLUMNS = ("config", "robot", "human", "beta", "lambda", "round", "return", "optimum", "fraction")
+SUMMARY_COLUMNS = (
+    "robot",
+    "human",
+    "beta",
+    "robot_beta",
+    "lambda",
+    "round",
+    "mean",
+    "sem",
+    "n",
+    "stalled",
+    "departed",
+    "departures",
+)
+GAME_COLUMNS = (
+    "config",
+    "robot",
+    "human",
+    "beta",
+    "robot_beta",
+    "lambda",
+    "round",
+    "return",
+    "optimum",
+    "fraction",
+    "steps",
+    "stalled",
+    "departures",
+    "baseline",
+)
+PAIRED_COLUMNS = (
+    "robot",
+    "versus",
+    "human",
+    "beta",
+    "robot_beta",
+    "lambda",
+    "round",
+    "mean",
+    "sem",
+    "n",
+    "differ",
+)
 
 
 def _slug(name: str) -> str:
@@ -57,11 +106,15 @@ def summary_record(row: SummaryRow) -> dict[str, Any]:
         "robot": row.robot,
         "human": row.human,
         "beta": _beta_value(row.beta),
+        "robot_beta": row.robot_beta,
         "lambda": row.lam,
         "round": row.round,
         "mean": row.mean,
         "sem": row.sem,
         "n": row.n,
+        "stalled": row.stalled,
+        "departed": row.departed,
+        "departures": row.departures,
     }
 
 
@@ -69,9 +122,10 @@ def paired_record(row: PairedRow) -> dict[str, Any]:
     """One row of ``paired.csv`` / ``results.json`` (``round`` 0: the whole game)."""
     return {
         "robot": row.robot,
-        "baseline": row.baseline,
+        "versus": row.versus,
         "human": row.human,
         "beta": _beta_value(row.beta),
+        "robot_beta": row.robot_beta,
         "lambda": row.lam,
         "round": row.round,
         "mean": row.mean,
@@ -85,8 +139,16 @@ def settings_record(settings: Settings) -> dict[str, Any]:
     """The settings as JSON values (``β`` as ``inf`` or a number, given configurations as objects)."""
     record = dataclasses.asdict(settings)
     record["betas"] = [_beta_value(b) for b in settings.betas]
+    record["robot_betas"] = list(settings.robot_betas)
     record["given"] = [dataclasses.asdict(c) for c in settings.given]
     return record
+
+
+def _cells(record: Mapping[str, Any]) -> list[Any]:
+    """A record's values in column order, both ``β`` written as ``format_beta`` writes them."""
+    return [
+        format_beta(float(value)) if key in ("beta", "robot_beta") else value for key, value in record.items()
+    ]
 
 
 def _csv_cell(value: Any) -> str:
@@ -108,6 +170,7 @@ def write_results(
     settings: Settings,
     results: Sequence[ConfigurationResult],
     summary: Sequence[SummaryRow],
+    differences: Sequence[PairedRow],
     labels: Mapping[str, str],
     commands: Mapping[str, str],
     run: Mapping[str, Any],
@@ -119,11 +182,9 @@ def write_results(
     """
     type_names = [_slug(t) for t in get_domain(settings.domain).type_names]
     summary_path = out / "results.csv"
-    _write_csv(
-        summary_path,
-        SUMMARY_COLUMNS,
-        [(r.robot, r.human, format_beta(r.beta), r.lam, r.round, r.mean, r.sem, r.n) for r in summary],
-    )
+    _write_csv(summary_path, SUMMARY_COLUMNS, [_cells(summary_record(r)) for r in summary])
+    paired_path = out / "paired.csv"
+    _write_csv(paired_path, PAIRED_COLUMNS, [_cells(paired_record(r)) for r in differences])
     games_path = out / "games.csv"
     header = (*GAME_COLUMNS, *(f"human_{t}" for t in type_names), *(f"robot_{t}" for t in type_names))
     _write_csv(
@@ -136,27 +197,22 @@ def write_results(
                     g.robot,
                     g.human,
                     format_beta(g.beta),
+                    format_beta(g.robot_beta),
                     g.lam,
                     g.round,
                     g.team_return,
                     g.optimum,
                     g.fraction,
+                    g.steps,
+                    int(g.stalled),
+                    g.departures,
+                    g.baseline,
                 ),
                 *result.human_values,
                 *result.robot_values,
             )
             for result in results
             for g in result.rows
-        ],
-    )
-    paired = paired_summary(settings, results)
-    paired_path = out / "paired.csv"
-    _write_csv(
-        paired_path,
-        PAIRED_COLUMNS,
-        [
-            (p.robot, p.baseline, p.human, format_beta(p.beta), p.lam, p.round, p.mean, p.sem, p.n, p.differ)
-            for p in paired
         ],
     )
     command_path = out / "command.txt"
@@ -166,9 +222,9 @@ def write_results(
         "command": dict(commands),
         "settings": settings_record(settings),
         "labels": dict(labels),
-        "metric": METRIC,
+        "metric": METRICS[settings.metric],
         "summary": [summary_record(r) for r in summary],
-        "paired": [paired_record(p) for p in paired],
+        "paired": [paired_record(r) for r in differences],
         "configurations": [
             {
                 "config": result.index,
@@ -185,60 +241,64 @@ def write_results(
 
 
 def final_round_table(settings: Settings, summary: Sequence[SummaryRow], labels: Mapping[str, str]) -> str:
-    """The final round's % of optimal (mean ± standard error), one block per human ``β`` and ``λ``.
+    """The final round's metric in % (mean ± standard error), a block per human ``β``, robot ``β``, ``λ``.
 
     A single configuration has no standard error; its cells show the mean alone.
     """
-    final = {(r.robot, r.human, r.beta, r.lam): r for r in summary if r.round == settings.rounds}
+    final = {
+        (r.robot, r.human, r.beta, r.robot_beta, r.lam): r for r in summary if r.round == settings.rounds
+    }
     width = max(len(labels.get(r, r)) for r in settings.robots)
+    what = "% of optimal" if settings.metric == "optimum" else "% of the gap from always waiting to optimal"
     lines = []
-    for beta in settings.betas:
-        for lam in settings.lambdas:
-            lines.append(f"round {settings.rounds}, human β = {format_beta(beta)}, λ = {lam:g}: % of optimal")
-            lines.append(" " * width + "".join(f"  {h:>16}" for h in settings.humans))
-            for robot in settings.robots:
-                cells = []
-                for human in settings.humans:
-                    row = final.get((robot, human, beta, lam))
-                    if row is None:
-                        text = "-"
-                    else:
-                        text = f"{100 * row.mean:.1f}" + (
-                            "" if row.sem is None else f" ± {100 * row.sem:.1f}"
-                        )
-                    cells.append(f"  {text:>16}")
-                lines.append(f"{labels.get(robot, robot):<{width}}" + "".join(cells))
+    for beta, robot_beta, lam in itertools.product(settings.betas, settings.robot_betas, settings.lambdas):
+        lines.append(
+            f"round {settings.rounds}, human β = {format_beta(beta)}, robot β = {format_beta(robot_beta)}, "
+            f"λ = {lam:g}: {what}"
+        )
+        lines.append(" " * width + "".join(f"  {h:>16}" for h in settings.humans))
+        for robot in settings.robots:
+            cells = []
+            for human in settings.humans:
+                row = final.get((robot, human, beta, robot_beta, lam))
+                if row is None:
+                    text = "-"
+                else:
+                    text = f"{100 * row.mean:.1f}" + ("" if row.sem is None else f" ± {100 * row.sem:.1f}")
+                cells.append(f"  {text:>16}")
+            lines.append(f"{labels.get(robot, robot):<{width}}" + "".join(cells))
     return "\n".join(lines)
 
 
-def paired_table(
-    settings: Settings, results: Sequence[ConfigurationResult], labels: Mapping[str, str]
-) -> str:
-    """The first robot against each other robot: paired differences in points of % of optimal.
+def paired_table(settings: Settings, differences: Sequence[PairedRow], labels: Mapping[str, str]) -> str:
+    """The first robot against each other robot: paired differences in points of the metric's %.
 
     Mean ± standard error over configurations in round 1, the final round and the whole game,
-    one line per human, ``β`` and ``λ``, with how many configurations' returns differ.
+    one line per human, ``β``, robot ``β`` and ``λ``, with how many configurations' returns differ.
     """
     if len(settings.robots) < 2:
         return ""
     first = settings.robots[0]
     shown = (1, settings.rounds, WHOLE_GAME) if settings.rounds > 1 else (1,)
     rows = {
-        (p.baseline, p.human, p.beta, p.lam, p.round): p
-        for p in paired_summary(settings, results)
-        if p.robot == first
+        (p.versus, p.human, p.beta, p.robot_beta, p.lam, p.round): p for p in differences if p.robot == first
     }
     names = {1: "round 1", settings.rounds: f"round {settings.rounds}", WHOLE_GAME: "whole game"}
-    lines = [f"paired {labels.get(first, first)} - other robot, points of % of optimal (games that differ)"]
-    for baseline in settings.robots[1:]:
-        for human, beta, lam in itertools.product(settings.humans, settings.betas, settings.lambdas):
+    lines = [f"paired {labels.get(first, first)} - other robot, points of % (games that differ)"]
+    for versus in settings.robots[1:]:
+        cells_of = itertools.product(settings.humans, settings.betas, settings.robot_betas, settings.lambdas)
+        for human, beta, robot_beta, lam in cells_of:
             cells = []
             for r in shown:
-                p = rows.get((baseline, human, beta, lam, r))
+                p = rows.get((versus, human, beta, robot_beta, lam, r))
                 if p is None:
                     continue
                 sem = "" if p.sem is None else f" ± {100 * p.sem:.1f}"
                 cells.append(f"{names[r]} {100 * p.mean:+.1f}{sem} ({p.differ}/{p.n})")
-            label = f"- {labels.get(baseline, baseline)}, {human} β={format_beta(beta)}"
+            label = f"- {labels.get(versus, versus)}, {human} β={format_beta(beta)}"
+            if len(settings.robot_betas) > 1:
+                label += f" robot β={format_beta(robot_beta)}"
+            if len(settings.lambdas) > 1:
+                label += f" λ={lam:g}"
             lines.append(f"{label:<32}" + "; ".join(cells))
     return "\n".join(lines)

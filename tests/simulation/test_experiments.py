@@ -10,21 +10,27 @@ from study.domains.decluttering import PRESETS, distinct_permutations
 from study.experiments import (
     EXPERIMENTS,
     INF,
+    WHOLE_GAME,
     ConfigurationResult,
     GameRow,
     check_settings,
     configuration_from_mapping,
     configurations,
+    custom_experiment,
     format_beta,
+    game_stream,
     get_domain,
     get_experiment,
     paired_summary,
     robot_parameters,
+    robot_seed,
     run_configuration,
     settings_for,
     summarize,
 )
-from study.interaction import fraction_of_optimal
+from study.humans import optimistic_human
+from study.interaction import fraction_of_optimal, interact
+from study.robots.bayesian import baisl, bal
 from study.robots.registry import HUMANS, ROBOTS
 
 
@@ -51,8 +57,11 @@ def test_experiments_follow_the_paper():
     assert get_experiment("figure2").betas == (INF,)
     assert get_experiment("figure3").betas == (1.0,)
     assert get_experiment("figure7").lambdas == (0.6, 0.7, 0.8, 0.9, 1.0)
-    figure8 = get_experiment("figure8")
-    assert figure8.betas == (1.0, 2.5, 5.0, 15.0) and figure8.robot_beta == 1.0
+    assert get_experiment("figure8").betas == (1.0, 2.5, 5.0, 15.0)
+    # Every figure runs the robots at the paper's β = 1 and at the authors' code's β = 5.
+    assert {e.robot_betas for e in EXPERIMENTS.values()} == {(1.0, 5.0)}
+    for name in ("figure9", "figure10"):
+        assert "wait" in get_experiment(name).robots
     for name in ("figure9", "figure10"):
         assert (get_experiment(name).configs, get_experiment(name).rounds) == (20, 3)
     assert (get_experiment("figure2").configs, get_experiment("figure2").rounds) == (100, 6)
@@ -69,12 +78,14 @@ def test_the_full_grid_is_figures_2_and_3_together():
 def test_robot_settings_come_from_the_preset_unless_fixed():
     for preset in PRESETS.values():
         settings = settings_for(get_experiment("figure2"), preset=preset.name)
-        assert settings.robot_beta == preset.robot_beta
+        assert settings.robot_betas == (1.0, 5.0)
         assert settings.learning_starts_round == preset.learning_starts_round
         assert settings.humans_may_noop == preset.humans_may_noop
         assert settings.info_gain_weight == preset.info_gain_weight
-        assert settings_for(get_experiment("figure8"), preset=preset.name).robot_beta == 1.0
-    assert settings_for(get_experiment("figure2"), preset="authors-code", robot_beta=2.0).robot_beta == 2.0
+        assert settings_for(custom_experiment(), preset=preset.name).robot_betas == (preset.robot_beta,)
+    overridden = settings_for(get_experiment("figure2"), preset="authors-code", robot_betas=(2.0,))
+    assert overridden.robot_betas == (2.0,)
+    assert (overridden.metric, overridden.pedagogic_model) == ("optimum", "conditioned")
 
 
 def test_unknown_names_are_rejected():
@@ -101,7 +112,11 @@ def test_unknown_names_are_rejected():
         ({"betas": (-1.0,)}, "beta must be positive"),
         ({"betas": (math.nan,)}, "beta must be positive"),
         ({"lambdas": (0.5,)}, "lambda"),
-        ({"robot_beta": INF}, "finite"),
+        ({"robot_betas": (INF,)}, "finite"),
+        ({"robot_betas": (1.0, 1.0)}, "listed twice"),
+        ({"robot_betas": ()}, "at least one robot beta"),
+        ({"metric": "median"}, "unknown metric 'median'"),
+        ({"pedagogic_model": "telepathic"}, "pedagogic_model must be one of"),
         ({"info_gain_weight": -1.0}, "information-gain weight"),
         ({"counts": (1, 1)}, "counts must give 3"),
         ({"counts": (0, 0, 0)}, "at least one object"),
@@ -131,9 +146,15 @@ def test_the_dishwasher_is_a_single_configuration():
 
 
 def test_a_robot_gets_only_the_settings_it_takes():
-    settings = settings_for(get_experiment("figure2"), robot_beta=3.0, info_gain_weight=7.0)
-    assert robot_parameters("bal", settings, 0.8) == {"lam": 0.8, "beta": 3.0, "learning_starts_round": 0}
-    assert robot_parameters("baisl", settings, 0.8)["info_gain_weight"] == 7.0
+    settings = settings_for(get_experiment("figure2"), info_gain_weight=7.0, pedagogic_model="marginal")
+    assert robot_parameters("bal", settings, 0.8, 3.0) == {
+        "lam": 0.8,
+        "beta": 3.0,
+        "learning_starts_round": 0,
+    }
+    assert robot_parameters("baisl", settings, 0.8, 3.0)["info_gain_weight"] == 7.0
+    assert robot_parameters("pragped", settings, 0.8, 3.0) == {"beta": 3.0, "pedagogic_model": "marginal"}
+    assert robot_parameters("wait", settings, 0.8, 3.0) == {}
 
 
 def test_a_configuration_does_not_depend_on_how_many_are_drawn():
@@ -153,14 +174,16 @@ def test_run_configuration_plays_every_game_and_round():
     config = configurations(settings)[0]
     result = run_configuration(settings, 0, config)
     assert result.human_values == config.human_values and result.robot_values == config.robot_values
-    expected = len(settings.robots) * len(settings.humans) * len(settings.betas) * settings.rounds
-    assert len(result.rows) == expected
-    keys = {(r.robot, r.human, r.beta, r.lam) for r in result.rows}
-    assert len(keys) == expected // settings.rounds
+    games = len(settings.robots) * len(settings.humans) * len(settings.betas) * len(settings.robot_betas)
+    assert len(result.rows) == games * settings.rounds
+    keys = {(r.robot, r.human, r.beta, r.robot_beta, r.lam) for r in result.rows}
+    assert len(keys) == games
     for row in result.rows:
         assert 1 <= row.round <= settings.rounds
         assert row.fraction == fraction_of_optimal(row.team_return, row.optimum)
         assert row.team_return <= row.optimum + 1e-9
+        assert row.baseline is None
+        assert (row.departures is None) == (row.robot == "bal")
     again = run_configuration(settings, 0, config)
     assert again == result
 
@@ -178,8 +201,12 @@ def test_summarize_gives_mean_and_standard_error_per_round():
         get_experiment("figure2"), robots=("bal",), humans=("optimistic",), configs=3, rounds=2
     )
 
+    settings = dataclasses.replace(settings, robot_betas=(1.0,))
+
     def row(config, r, fraction):
-        return GameRow(config, "bal", "optimistic", INF, 0.9, r, fraction * 10, 10.0, fraction)
+        return GameRow(
+            config, "bal", "optimistic", INF, 1.0, 0.9, r, fraction * 10, 10.0, fraction, 3, r == 1, None
+        )
 
     results = [
         ConfigurationResult(0, (), (), (row(0, 1, 0.5), row(0, 2, 1.0))),
@@ -191,6 +218,8 @@ def test_summarize_gives_mean_and_standard_error_per_round():
     assert first.mean == pytest.approx(0.7)
     assert first.sem == pytest.approx(0.2 / math.sqrt(3))
     assert (second.mean, second.sem) == (1.0, 0.0)
+    assert (first.stalled, second.stalled) == (1.0, 0.0)
+    assert first.departed is None and first.departures is None
     (single,) = summarize(dataclasses.replace(settings, rounds=1), results[:1])
     assert single.sem is None and single.n == 1
 
@@ -203,12 +232,13 @@ def test_paired_summary_takes_differences_configuration_by_configuration():
         betas=(INF,),
         configs=3,
         rounds=2,
+        robot_betas=(1.0,),
     )
     fractions = {"bapl": [(0.5, 1.0), (0.9, 0.8), (0.6, 1.0)], "bal": [(0.7, 1.0), (0.6, 0.8), (0.6, 0.9)]}
 
     def rows(config):
         return tuple(
-            GameRow(config, robot, "optimistic", INF, 0.9, r + 1, f * 10, 10.0, f)
+            GameRow(config, robot, "optimistic", INF, 1.0, 0.9, r + 1, f * 10, 10.0, f, 5, False, None)
             for robot, per_config in fractions.items()
             for r, f in enumerate(per_config[config])
         )
@@ -216,7 +246,7 @@ def test_paired_summary_takes_differences_configuration_by_configuration():
     results = [ConfigurationResult(c, (), (), rows(c)) for c in range(3)]
     paired = {p.round: p for p in paired_summary(settings, results)}
     assert set(paired) == {0, 1, 2}
-    assert all((p.robot, p.baseline, p.n) == ("bapl", "bal", 3) for p in paired.values())
+    assert all((p.robot, p.versus, p.n) == ("bapl", "bal", 3) for p in paired.values())
     first = [-0.2, 0.3, 0.0]
     assert paired[1].mean == pytest.approx(np.mean(first))
     assert paired[1].sem == pytest.approx(np.std(first, ddof=1) / math.sqrt(3))
@@ -293,3 +323,132 @@ def test_space_fortress_configurations_report_values_per_task_action():
     assert len(result.human_values) == len(get_domain("space-fortress").type_names) == 4
     assert all(0 <= row.fraction <= 1 for row in result.rows)
     assert np.isfinite([row.optimum for row in result.rows]).all()
+
+
+# -- robot β as a swept dimension, the metrics, stalls, departures and paired differences ----------
+
+
+def test_each_robot_beta_plays_the_game_a_run_at_that_beta_alone_plays():
+    settings = small(
+        "figure3", rounds=2, robots=("bal", "baisl", "maxent"), humans=("optimistic", "pedagogic")
+    )
+    assert settings.robot_betas == (1.0, 5.0)
+    config = configurations(settings)[0]
+    both = run_configuration(settings, 0, config)
+    for robot_beta in settings.robot_betas:
+        alone = run_configuration(dataclasses.replace(settings, robot_betas=(robot_beta,)), 0, config)
+        assert alone.rows == tuple(r for r in both.rows if r.robot_beta == robot_beta)
+    by_beta = {
+        b: [r.team_return for r in both.rows if r.robot == "maxent" and r.robot_beta == b] for b in (1, 5)
+    }
+    # MaxEnt has no β: with the same humans and stream it plays the same games at both robot β.
+    optimistic = [r for r in both.rows if r.robot == "maxent" and r.human == "optimistic"]
+    assert [r.team_return for r in optimistic if r.robot_beta == 1] == [
+        r.team_return for r in optimistic if r.robot_beta == 5
+    ]
+    assert by_beta[1] and by_beta[5]
+
+
+def test_a_robot_beta_reaches_the_robot():
+    settings = small("figure3", rounds=2, robots=("bal",), humans=("optimistic",), robot_betas=(5.0,))
+    config = configurations(settings)[0]
+    rows = run_configuration(settings, 0, config).rows
+    game = get_domain("declutter").build(config, PRESETS["paper"])
+    theta = config.true_hypothesis
+    robot = bal(game, beta=5.0, seed=robot_seed(0, 0, "bal"))
+    human = optimistic_human(game, theta, beta=1.0)
+    stream = np.random.default_rng(game_stream(0, 0, "optimistic", 1.0))
+    result = interact(game, theta, robot, human, rounds=2, rng=stream)
+    assert [r.team_return for r in rows] == list(result.returns)
+
+
+def _scored_config_file(human, robot, counts):
+    return configuration_from_mapping(
+        {"human_values": human, "robot_values": robot, "counts": counts}, get_domain("declutter")
+    )
+
+
+def test_a_configuration_whose_optimum_is_not_positive_is_refused_before_any_game():
+    # Values of 0 and an empty-handed step cost: every return is at most -1 (one step), so the
+    # optimum is negative and "% of optimal" is undefined.
+    bad = _scored_config_file([0, 0, 0], [0, 0, 0], [0, 0, 1])
+    good = _scored_config_file([2, 4, 9], [4, 9, 2], [1, 1, 1])
+    settings = settings_for(
+        get_experiment("figure2"),
+        robots=("bal",),
+        humans=("optimistic",),
+        given=(good, bad),
+        preset="authors-code",
+    )
+    with pytest.raises(ValueError, match=r"configuration 2 cannot be scored: its optimum -2"):
+        check_settings(settings)
+    check_settings(dataclasses.replace(settings, given=(good,), configs=1))
+
+
+def test_the_baseline_metric_scores_against_the_robot_that_always_waits_in_the_same_round():
+    settings = small("figure9", rounds=3, robots=("bal", "wait"), humans=("optimistic",), metric="baseline")
+    settings = dataclasses.replace(settings, betas=(1.0,), robot_betas=(1.0,))
+    check_settings(settings)
+    config = configurations(settings)[0]
+    rows = run_configuration(settings, 0, config).rows
+    wait = {r.round: r for r in rows if r.robot == "wait"}
+    for row in rows:
+        assert row.baseline == wait[row.round].team_return
+        assert row.fraction == pytest.approx(
+            (row.team_return - row.baseline) / (row.optimum - row.baseline), abs=1e-12
+        )
+    assert all(r.fraction == 0.0 for r in wait.values())
+    # The human cannot finish Team Space Fortress alone (at most 3 of its 4 task actions each).
+    assert all(r.stalled and r.steps == 21 for r in wait.values())
+
+
+def test_the_baseline_metric_refuses_a_configuration_where_waiting_is_optimal():
+    # One light object worth more to the human than to the robot: the human alone is optimal.
+    alone = _scored_config_file([1, 1, 9], [1, 1, 1], [0, 0, 1])
+    settings = settings_for(
+        get_experiment("figure2"), robots=("bal",), humans=("optimistic",), given=(alone,), metric="baseline"
+    )
+    with pytest.raises(ValueError, match="a robot that always waits can reach the optimum"):
+        check_settings(settings)
+
+
+def test_departures_count_the_decisions_the_information_gain_changed():
+    settings = small("figure2", rounds=2, robots=("baisl",), humans=("optimistic",), preset="authors-code")
+    settings = dataclasses.replace(settings, robot_betas=(5.0,))
+    config = configurations(settings)[0]
+    rows = run_configuration(settings, 0, config).rows
+    game = get_domain("declutter").build(config, PRESETS["authors-code"])
+    theta = config.true_hypothesis
+    robot = baisl(game, beta=5.0, learning_starts_round=1, seed=robot_seed(0, 0, "baisl"))
+    human = optimistic_human(game, theta, may_noop=False)
+    result = interact(
+        game,
+        theta,
+        robot,
+        human,
+        rounds=2,
+        rng=np.random.default_rng(game_stream(0, 0, "optimistic", INF)),
+    )
+    for row, played in zip(rows, result.rounds, strict=True):
+        expected = 0
+        for record in played.steps:
+            d = record.decision
+            eq4 = d.scores - settings.info_gain_weight * d.alpha * d.information_gain
+            best = np.flatnonzero(eq4 >= eq4.max() - 1e-9)
+            expected += d.action not in best
+        assert row.departures == expected
+    assert rows[0].departures > 0  # the first round does not learn: BaISL keeps seeking information
+
+
+def test_paired_differences_are_taken_configuration_by_configuration():
+    settings = small("figure2", rounds=2, robots=("bal", "baisl", "maxent"), humans=("optimistic",))
+    settings = dataclasses.replace(settings, configs=3, robot_betas=(1.0,))
+    results = [run_configuration(settings, i, c) for i, c in enumerate(configurations(settings))]
+    rows = [row for row in paired_summary(settings, results) if row.round != WHOLE_GAME]
+    assert {(r.robot, r.versus) for r in rows} == {("bal", "baisl"), ("bal", "maxent"), ("baisl", "maxent")}
+    fraction = {(g.config, g.robot, g.round): g.fraction for res in results for g in res.rows}
+    for row in rows:
+        diffs = [fraction[(c, row.robot, row.round)] - fraction[(c, row.versus, row.round)] for c in range(3)]
+        assert row.n == 3
+        assert row.mean == pytest.approx(sum(diffs) / 3)
+        assert row.sem == pytest.approx(np.std(diffs, ddof=1) / math.sqrt(3))

@@ -9,11 +9,25 @@ import pytest
 
 from server.cli import build_parser, main
 from server.commands.simulate import plan
+from server.simulation.outputs import GAME_COLUMNS
 from server.simulation.progress import ProgressBar, format_duration
 from study.experiments import EXPERIMENTS
 from study.robots.registry import HUMANS, ROBOTS
 
-SUMMARY_HEADER = ["robot", "human", "beta", "lambda", "round", "mean", "sem", "n"]
+SUMMARY_HEADER = [
+    "robot",
+    "human",
+    "beta",
+    "robot_beta",
+    "lambda",
+    "round",
+    "mean",
+    "sem",
+    "n",
+    "stalled",
+    "departed",
+    "departures",
+]
 
 
 def registered(names):
@@ -64,11 +78,16 @@ def test_each_experiment_writes_its_outputs_and_is_the_same_on_one_or_two_worker
     summary = read_csv(one / "results.csv")
     assert list(summary[0]) == SUMMARY_HEADER
     combos = (
-        len(settings["robots"]) * len(settings["humans"]) * len(settings["betas"]) * len(settings["lambdas"])
+        len(settings["robots"])
+        * len(settings["humans"])
+        * len(settings["betas"])
+        * len(settings["robot_betas"])
+        * len(settings["lambdas"])
     )
     assert len(summary) == combos * settings["rounds"]
     assert {int(r["round"]) for r in summary} == set(range(1, settings["rounds"] + 1))
     assert {r["beta"] for r in summary} == {str(b) if b == "inf" else f"{b:g}" for b in settings["betas"]}
+    assert {r["robot_beta"] for r in summary} == {"1", "5"}
     for row in summary:
         assert 0.0 <= float(row["mean"]) <= 1.0
         assert int(row["n"]) == settings["configs"]
@@ -76,13 +95,16 @@ def test_each_experiment_writes_its_outputs_and_is_the_same_on_one_or_two_worker
 
     games = read_csv(one / "games.csv")
     assert len(games) == settings["configs"] * combos * settings["rounds"]
-    values = [c for c in games[0] if c.startswith(("human_", "robot_"))]
+    values = [c for c in games[0] if c.startswith(("human_", "robot_")) and c not in GAME_COLUMNS]
     assert values and len(values) % 2 == 0
     assert {"config", "robot", "human", "beta", "round", "return", "optimum"} <= set(games[0])
     assert {int(g["config"]) for g in games} == set(range(settings["configs"]))
 
+    pairs = read_csv(one / "paired.csv")
+    n_robots = len(settings["robots"])
+    assert len(pairs) == n_robots * (n_robots - 1) // 2 * combos // n_robots * settings["rounds"]
     figures = sorted(one.glob("*.png"))
-    assert len(figures) >= len(settings["betas"]) * len(settings["lambdas"])
+    assert len(figures) >= len(settings["betas"]) * len(settings["robot_betas"]) * len(settings["lambdas"])
     assert all(f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for f in figures)
     assert "fully resolved" in (one / "command.txt").read_text()
     assert "round" in capsys.readouterr().out
@@ -121,9 +143,9 @@ def test_rounds_are_numbered_from_one_in_every_table(tmp_path):
     assert len(games) == 3 * len(summary)
     assert {g["round"] for g in games} == {"1", "2", "3", "4"}
     assert {p.name for p in tmp_path.glob("*.png")} == {
-        "rounds_beta-inf_lambda-0.9.png",
-        "rounds_beta-2.5_lambda-0.9.png",
-        "final_by_beta_lambda-0.9.png",
+        "rounds_beta-inf_robot-beta-1_lambda-0.9.png",
+        "rounds_beta-2.5_robot-beta-1_lambda-0.9.png",
+        "final_by_beta_lambda-0.9_robot-beta-1.png",
     }
 
 
@@ -274,3 +296,67 @@ def test_a_terminal_bar_is_redrawn_at_most_ten_times_a_second_and_closed_by_its_
 
 def test_format_duration():
     assert [format_duration(s) for s in (0, 59.4, 61, 3725)] == ["0:00", "0:59", "1:01", "1:02:05"]
+
+
+def test_a_config_file_that_cannot_be_scored_is_refused_before_any_game(tmp_path, capsys):
+    # Values of 0, no reward per object and a step cost (authors-code): the optimum is negative.
+    path = tmp_path / "case.json"
+    path.write_text(json.dumps([{"human_values": [0, 0, 0], "robot_values": [0, 0, 0], "counts": [0, 0, 1]}]))
+    out = tmp_path / "never"
+    assert simulate(out, "--robots", "bal", "--config-file", str(path), "--preset", "authors-code") == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "configuration 1 cannot be scored: its optimum -2" in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--metric", "median"], "unknown metric 'median'"),
+        (["--pedagogic-model", "psychic"], "pedagogic_model must be one of"),
+        (["--robot-betas", "1,inf"], "finite"),
+        (["--study", "/nonexistent/study.toml"], "cannot be read"),
+        (
+            ["--study", "server/studies/pilot.toml", "--counts", "1,1,1"],
+            "--study sets the decluttering layout",
+        ),
+    ],
+)
+def test_new_options_are_checked_before_any_work(tmp_path, capsys, options, message):
+    out = tmp_path / "never"
+    assert simulate(out, "--robots", "bal", *options) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err
+    assert not out.exists()
+
+
+def test_a_study_file_gives_the_layout_rounds_and_participants_rewards(tmp_path):
+    out = tmp_path / "pilot"
+    options = ["--study", "server/studies/pilot.toml", "--robots", "bal,baisl", "--humans", "optimistic"]
+    assert simulate(out, *options, "--configs", "3", "--robot-betas", "1,5", "--seed", "4") == 0
+    record = json.loads((out / "results.json").read_text())
+    settings = record["settings"]
+    assert settings["rounds"] == 3 and settings["configs"] == 3 and settings["preset"] == "paper"
+    assert {tuple(c["counts"]) for c in settings["given"]} == {(1, 2, 2)}
+    for given in settings["given"]:
+        values = given["human_values"]
+        assert len(set(values)) == 3 and all(v == int(v) and 1 <= v <= 9 for v in values)
+        assert sorted(given["robot_values"]) == sorted(values)
+    assert {r["robot_beta"] for r in read_csv(out / "results.csv")} == {"1", "5"}
+    departed = [r for r in read_csv(out / "results.csv") if r["robot"] == "baisl"]
+    assert all(0 <= float(r["departures"]) <= float(r["departed"]) <= 1 for r in departed)
+    pairs = read_csv(out / "paired.csv")
+    assert {(p["robot"], p["versus"]) for p in pairs} == {("baisl", "bal")}
+    assert "--study=server/studies/pilot.toml" in (out / "command.txt").read_text()
+
+
+def test_the_baseline_metric_writes_the_baseline_return_of_every_round(tmp_path):
+    out = tmp_path / "tsf"
+    options = ["--experiment", "figure9", "--robots", "bal,wait", "--humans", "optimistic", "--configs", "2"]
+    assert simulate(out, *options, "--rounds", "2", "--metric", "baseline", "--robot-betas", "1") == 0
+    games = read_csv(out / "games.csv")
+    for game in games:
+        assert game["baseline"] != ""
+        if game["robot"] == "wait":
+            assert float(game["fraction"]) == 0.0 and game["stalled"] == "1" and game["steps"] == "21"
+    assert "(R - B) / (R* - B)" in json.loads((out / "results.json").read_text())["metric"]
