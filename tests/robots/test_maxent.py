@@ -31,6 +31,7 @@ from study.robots.maxent import (
     visitation,
 )
 from study.robots.registry import make_robot
+from tests import naive
 from tests.strategies import declutter_cases
 
 # Features of the paper's three types: robot removed (hf, hn, lf), human removed (hf, hn, lf), step.
@@ -137,6 +138,39 @@ def test_forward_pass_matches_brute_force_enumeration_of_rounds(case, seed):
     # Deterministic T: the policy gives the paths P(τ) ∝ exp(w · f_τ) (Ziebart et al. 2008, Eq. 1).
     log_ratio = np.log(probability[probability > 0]) - counts[probability > 0] @ weights
     assert np.ptp(log_ratio) < 1e-9
+
+
+@given(declutter_cases(horizon=3), st.integers(0, 2**31 - 1))
+def test_soft_backward_pass_matches_the_naive_recursion(case, seed):
+    game, *_ = case
+    reward = expected_features(game) @ random_weights(game, np.random.default_rng(seed))
+    solution = soft_backward(game, reward)
+    Q, V, policy = naive.soft_values(game, lambda s, a_r, a_h: float(reward[s, a_r, a_h]))
+    for t in range(game.horizon):
+        for s in range(game.n_states):
+            assert solution.V[t, s] == pytest.approx(V[t][s], abs=1e-9)
+            for (a_r, a_h), q in Q[t][s].items():
+                assert solution.Q[t, s, a_r, a_h] == pytest.approx(q, abs=1e-9)
+                assert solution.policy[t, s, a_r, a_h] == pytest.approx(policy[t][s][(a_r, a_h)], abs=1e-12)
+    assert np.all(solution.V[game.horizon] == 0)
+
+
+@given(declutter_cases(max_count=2, horizon=3), st.integers(0, 2**31 - 1))
+@settings(max_examples=10)
+def test_every_decision_follows_the_decision_rule_with_q_read_at_its_own_step(case, seed):
+    # §9.3.2 item 4: a_r = argmax Σ_{a_h} Q(s, a_r, a_h; f), Q the planner's under the learned f = w · φ.
+    game, *_ = case
+    robot = maxent(game, seed=seed, iterations=20)
+    _, played = play(robot, game, random_human(game), rounds=2, seed=seed)
+    phi = expected_features(game)
+    for steps in played:
+        for t, (step, decision, weights) in enumerate(steps):
+            reward = phi @ weights
+            scores = naive.maxent_scores(
+                game, lambda s, a_r, a_h, r=reward: float(r[s, a_r, a_h]), t, step.state
+            )
+            assert np.allclose(decision.scores, scores, atol=1e-9)
+            assert decision.action in naive.tied_best(scores)
 
 
 def test_occupancy_sums_to_the_horizon_when_the_round_cannot_end_early():
