@@ -49,6 +49,18 @@ def _read_only(array: FloatArray) -> FloatArray:
     return out
 
 
+def expected_over_next_state(T: FloatArray, R: FloatArray) -> FloatArray:
+    """``Σ_s' T(s'|s, a_r, a_h) R[..., s, a_r, a_h, s']`` as ``[..., s, a_r, a_h]`` (read-only)."""
+    return _read_only(np.einsum("sabt,...sabt->...sab", T, R))
+
+
+def joint_availability(available_robot: BoolArray, available_human: BoolArray) -> BoolArray:
+    """``[s, a_r, a_h]``: both agents may choose their action in ``s``."""
+    joint = available_robot[:, :, None] & available_human[:, None, :]
+    joint.setflags(write=False)
+    return joint
+
+
 @dataclass(frozen=True, eq=False)
 class ICPLGame:
     """An ICPL game ``M = <S, {A^r, A^h}, T, {Θ^r, Θ^h, Θ^T}, R, P_0, γ>`` (section 3).
@@ -210,9 +222,7 @@ class ICPLGame:
     @cached_property
     def available_joint(self) -> BoolArray:
         """``available_joint[s, a_r, a_h]``: both actions may be chosen in ``s``."""
-        joint = self.available_robot[:, :, None] & self.available_human[:, None, :]
-        joint.setflags(write=False)
-        return joint
+        return joint_availability(self.available_robot, self.available_human)
 
     @overload
     def combine(self, task: float, robot: float, human: float) -> float: ...
@@ -233,14 +243,13 @@ class ICPLGame:
     @cached_property
     def expected_known_reward(self) -> FloatArray:
         """``Σ_s' T(s'|s,a_r,a_h) (w_T R_task + w_r R_robot)`` as ``[s, a_r, a_h]``."""
-        w_task, w_robot, _ = self.composite_weights
-        known = w_task * self.R_task + w_robot * self.R_robot
-        return _read_only(np.einsum("sabt,sabt->sab", self.T, known))
+        return expected_over_next_state(self.T, self.combine(self.R_task, self.R_robot, np.zeros(())))
 
     @cached_property
     def expected_human_reward(self) -> FloatArray:
         """``Σ_s' T(s'|s,a_r,a_h) w_h R_human[θ]`` as ``[θ, s, a_r, a_h]``."""
-        return _read_only(self.composite_weights[2] * np.einsum("sabt,qsabt->qsab", self.T, self.R_human))
+        zero = np.zeros(())
+        return expected_over_next_state(self.T, self.combine(zero, zero, self.R_human))
 
     @cached_property
     def expected_composite_reward(self) -> FloatArray:
