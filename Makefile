@@ -11,7 +11,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint typecheck unit test-fault serve clean
+.PHONY: install test lint typecheck unit test-fault mutation serve clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -46,10 +46,23 @@ test: lint typecheck unit
 test-fault: $(STAMP)
 	$(BIN)/pytest -m fault
 
+# Mutation testing of study/'s equation code with mutmut (pyproject.toml, [tool.mutmut]): slow, so
+# not part of `make test`. Each mutant runs the science tests that reach its function, with the
+# derandomized hypothesis profile `mutation`; it resumes where an interrupted run stopped.
+# The score and its history: benchmarks/results/mutation.md; the survivors: docs/science.md.
+MUTATION_STAMP := $(VENV)/.mutation-installed
+$(MUTATION_STAMP): $(STAMP)
+	$(BIN)/pip install --quiet -e '.[dev,mutation]'
+	touch $(MUTATION_STAMP)
+
+mutation: $(MUTATION_STAMP)
+	ICPL_HYPOTHESIS_PROFILE=mutation $(BIN)/mutmut run --max-children 2
+	$(BIN)/mutmut results
+
 # The study server on http://127.0.0.1:8000 with the default study (ICPL_* variables or .env
 # override it); `icpl serve` applies the migrations first and prints the participant link.
 serve: $(STAMP)
 	$(BIN)/icpl serve --host 127.0.0.1 --port 8000
 
 clean:
-	rm -rf $(VENV) .mypy_cache .pytest_cache .ruff_cache
+	rm -rf $(VENV) .mypy_cache .pytest_cache .ruff_cache mutants

@@ -439,8 +439,8 @@ class Settings:
     ``configs`` counts the random configurations; with ``given`` (configurations from a file)
     it is their number. ``counts`` is the objects per type at the start of a round.
     ``robot_betas`` are the robots' ``β`` swept (each robot plays at each); ``metric`` is one of
-    ``METRICS``; ``pedagogic_model`` is the reading of the Prag-Ped solution that the Prag-Ped robot
-    and the pedagogic human share (``study.pedagogy``).
+    ``METRICS``; ``pedagogic_model`` and ``pragped_lookahead`` (``None``: exact) define the
+    Prag-Ped solution that the Prag-Ped robot and the pedagogic human share (``study.pedagogy``).
     """
 
     experiment: str
@@ -461,6 +461,7 @@ class Settings:
     given: tuple[DeclutterConfig, ...] = ()
     metric: str = "optimum"
     pedagogic_model: str = "conditioned"
+    pragped_lookahead: int | None = DEFAULT_LOOKAHEAD
 
 
 METRICS = ("optimum", "baseline")
@@ -550,6 +551,8 @@ def check_settings(settings: Settings) -> dict[str, str]:
     if settings.metric not in METRICS:
         raise ValueError(f"unknown metric {settings.metric!r}; choose one of {list(METRICS)}")
     check_pedagogic_model(settings.pedagogic_model)
+    if settings.pragped_lookahead is not None and settings.pragped_lookahead < 0:
+        raise ValueError(f"the Prag-Ped lookahead must be 'exact' or >= 0, got {settings.pragped_lookahead}")
     if not (settings.info_gain_weight >= 0 and math.isfinite(settings.info_gain_weight)):
         raise ValueError(
             f"the information-gain weight must be finite and >= 0, got {settings.info_gain_weight}"
@@ -637,7 +640,9 @@ def shared_parameters(game: ICPLGame, settings: Settings, robot_beta: float) -> 
     takers = [ROBOTS[r] for r in settings.robots] + [HUMANS[h] for h in settings.humans]
     if not any("solution" in inspect.signature(f).parameters for f in takers):
         return {}
-    return {"solution": PragPedSolution(game, robot_beta, DEFAULT_LOOKAHEAD, settings.pedagogic_model)}
+    return {
+        "solution": PragPedSolution(game, robot_beta, settings.pragped_lookahead, settings.pedagogic_model)
+    }
 
 
 def robot_parameters(
@@ -646,8 +651,9 @@ def robot_parameters(
     """The settings robot ``name`` takes, by the keyword arguments its factory accepts.
 
     Candidates are ``lam``, ``beta`` (the robot's ``β``), ``info_gain_weight``,
-    ``learning_starts_round``, ``pedagogic_model`` and the ``shared`` objects; a robot without an
-    information-gain term (BaL) gets no weight, one without ``λ`` (Prag-Ped) no ``λ``.
+    ``learning_starts_round``, ``pedagogic_model``, ``lookahead`` (Prag-Ped's) and the ``shared``
+    objects; a robot without an information-gain term (BaL) gets no weight, one without ``λ``
+    (Prag-Ped) no ``λ``.
     """
     candidates = {
         "lam": lam,
@@ -655,6 +661,7 @@ def robot_parameters(
         "info_gain_weight": settings.info_gain_weight,
         "learning_starts_round": settings.learning_starts_round,
         "pedagogic_model": settings.pedagogic_model,
+        "lookahead": settings.pragped_lookahead,
         **(shared or {}),
     }
     return _accepted(ROBOTS[name], candidates)
@@ -668,7 +675,12 @@ def human_parameters(
     The pedagogic human models the Prag-Ped robot, so its model's ``β`` is the robots' and its
     reading the run's ``pedagogic_model``.
     """
-    candidates = {"model_beta": robot_beta, "pedagogic_model": settings.pedagogic_model, **(shared or {})}
+    candidates = {
+        "model_beta": robot_beta,
+        "pedagogic_model": settings.pedagogic_model,
+        "lookahead": settings.pragped_lookahead,
+        **(shared or {}),
+    }
     return _accepted(HUMANS[name], candidates)
 
 

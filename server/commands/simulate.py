@@ -113,6 +113,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--pedagogic-model", metavar="NAME", help="Prag-Ped's human model: conditioned (default) or marginal"
     )
     science.add_argument(
+        "--pragped-lookahead",
+        metavar="K",
+        help="tree levels in which Prag-Ped's belief moves, or 'exact' (1)",
+    )
+    science.add_argument(
         "--metric", metavar="NAME", help="optimum (the paper's % of optimal) or baseline (vs always waiting)"
     )
     science.add_argument("--info-gain-weight", metavar="X", help="weight of BaISL's information gain")
@@ -177,6 +182,11 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     for option in ("metric", "pedagogic_model"):
         if getattr(args, option) is not None:
             overrides[option] = getattr(args, option).strip()
+    if args.pragped_lookahead is not None:
+        text = args.pragped_lookahead.strip()
+        overrides["pragped_lookahead"] = (
+            None if text == "exact" else _number(text, "--pragped-lookahead", int)
+        )
     for option, what, kind in (
         ("configs", "--configs", int),
         ("rounds", "--rounds", int),
@@ -232,6 +242,7 @@ def _resolved_command(
         f"--robot-betas={','.join(format_beta(b) for b in s.robot_betas)}",
         f"--metric={s.metric}",
         f"--pedagogic-model={s.pedagogic_model}",
+        f"--pragped-lookahead={'exact' if s.pragped_lookahead is None else s.pragped_lookahead}",
         f"--info-gain-weight={s.info_gain_weight:g}",
         f"--learning-starts-round={s.learning_starts_round}",
         "--humans-may-noop" if s.humans_may_noop else "--no-humans-may-noop",

@@ -26,12 +26,13 @@ from study.experiments import (
     robot_seed,
     run_configuration,
     settings_for,
+    shared_parameters,
     summarize,
 )
 from study.humans import optimistic_human
 from study.interaction import fraction_of_optimal, interact
 from study.robots.bayesian import baisl, bal
-from study.robots.registry import HUMANS, ROBOTS
+from study.robots.registry import HUMANS, ROBOTS, make_robot
 
 
 def small(name, **overrides):
@@ -117,6 +118,7 @@ def test_unknown_names_are_rejected():
         ({"robot_betas": ()}, "at least one robot beta"),
         ({"metric": "median"}, "unknown metric 'median'"),
         ({"pedagogic_model": "telepathic"}, "pedagogic_model must be one of"),
+        ({"pragped_lookahead": -1}, "lookahead must be 'exact' or >= 0"),
         ({"info_gain_weight": -1.0}, "information-gain weight"),
         ({"counts": (1, 1)}, "counts must give 3"),
         ({"counts": (0, 0, 0)}, "at least one object"),
@@ -153,7 +155,11 @@ def test_a_robot_gets_only_the_settings_it_takes():
         "learning_starts_round": 0,
     }
     assert robot_parameters("baisl", settings, 0.8, 3.0)["info_gain_weight"] == 7.0
-    assert robot_parameters("pragped", settings, 0.8, 3.0) == {"beta": 3.0, "pedagogic_model": "marginal"}
+    assert robot_parameters("pragped", settings, 0.8, 3.0) == {
+        "beta": 3.0,
+        "pedagogic_model": "marginal",
+        "lookahead": 1,
+    }
     assert robot_parameters("wait", settings, 0.8, 3.0) == {}
 
 
@@ -452,3 +458,15 @@ def test_paired_differences_are_taken_configuration_by_configuration():
         assert row.n == 3
         assert row.mean == pytest.approx(sum(diffs) / 3)
         assert row.sem == pytest.approx(np.std(diffs, ddof=1) / math.sqrt(3))
+
+
+def test_the_prag_ped_solution_is_built_for_the_runs_reading_lookahead_and_robot_beta():
+    settings = small("figure2", robots=("pragped",), humans=("pedagogic",), pedagogic_model="marginal")
+    settings = dataclasses.replace(settings, pragped_lookahead=None)
+    game = get_domain("declutter").build(configurations(settings)[0], PRESETS["paper"])
+    (solution,) = shared_parameters(game, settings, 5.0).values()
+    assert (solution.beta, solution.lookahead, solution.pedagogic_model) == (5.0, None, "marginal")
+    robot = make_robot(
+        "pragped", game, **robot_parameters("pragped", settings, 0.9, 5.0, {"solution": solution})
+    )
+    assert robot.solution is solution
