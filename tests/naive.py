@@ -263,13 +263,14 @@ def literal_q(game, theta):
     return q_values(game, lambda s, a_r, a_h: expected_composite(game, theta, s, a_r, a_h), game.gamma)
 
 
-def pedagogic_node(game, beta, t, s, belief, model="conditioned", learn=True, literal=None):
+def pedagogic_node(game, beta, t, s, belief, model="conditioned", learn=True, literal=None, depth=None):
     """The recursion of §9.3.1 item 3 at node ``(t, s, b)``, written out with no sharing.
 
     Returns ``(Q, policy, scores, value)``: ``Q[θ][(a_r, a_h)]``, ``policy[θ][a_r][a_h]``,
     ``scores[a_r]`` (``Σ_θ b Σ_{a_h} π_h Q``; ``-inf`` where unavailable) and ``value[θ]``
     (the robot's best response uniform over its tied best actions). The child belief follows
-    the literal model ``L ∝ exp(β Q*_θ)`` read by ``model``, or stays put when ``learn`` is false.
+    the literal model ``L ∝ exp(β Q*_θ)`` read by ``model``, or stays put when ``learn`` is false
+    or, with a ``depth``, once ``depth`` levels of the tree have been walked.
     """
     n = len(belief)
     if literal is None:
@@ -279,7 +280,7 @@ def pedagogic_node(game, beta, t, s, belief, model="conditioned", learn=True, li
     for a_r in robots:
         for a_h in humans:
             if t + 1 < game.horizon:
-                if learn:
+                if learn and (depth is None or depth > 0):
                     likelihood = [
                         human_model(game, literal[q][t][s], s, beta, model)[a_r][a_h] for q in range(n)
                     ]
@@ -295,7 +296,8 @@ def pedagogic_node(game, beta, t, s, belief, model="conditioned", learn=True, li
             for s2, p in successors(game, s, a_r, a_h):
                 if game.terminal[s2]:
                     continue
-                _, _, _, value = pedagogic_node(game, beta, t + 1, s2, child, model, learn, literal)
+                below = None if depth is None else depth - 1
+                _, _, _, value = pedagogic_node(game, beta, t + 1, s2, child, model, learn, literal, below)
                 for q in range(n):
                     Q[q][(a_r, a_h)] += game.gamma * p * value[q]
     policy = [human_model(game, Q[q], s, beta, model) for q in range(n)]

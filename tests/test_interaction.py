@@ -111,3 +111,27 @@ def test_the_robot_that_always_waits_needs_a_no_op_everywhere():
         always_wait(dataclasses.replace(game, robot_noop=None))
     with pytest.raises(ValueError, match="start_round"):
         always_wait(game).decide(always_wait(game).initial_state(), game.initial_state)
+
+
+def test_the_paper_metric_has_no_offset_unless_given_and_takes_any_positive_optimum():
+    assert fraction_of_optimal(0.25, 0.5) == 0.5
+    assert fraction_of_optimal(-0.1, 0.5) == 0.0
+
+
+def test_the_robot_that_always_waits_by_its_defaults():
+    game = figure_11_game()
+    robot = always_wait(game)
+    assert (robot.name, robot.seed) == ("Always wait", 0)
+    decision = robot.decide(robot.start_round(robot.initial_state()), game.initial_state)
+    expected = np.full(game.n_robot_actions, -np.inf)
+    expected[game.robot_noop] = 0.0
+    assert np.array_equal(decision.scores, expected) and decision.action == game.robot_noop
+    assert decision.belief is None and decision.departs is None
+    with pytest.raises(ValueError, match="seed must be non-negative, got -2"):
+        always_wait(game, seed=-2)
+    # No-Op available in some states only: refused.
+    available = game.available_robot.copy()
+    available[game.initial_state, game.robot_noop] = False
+    available[game.initial_state, 1] = True
+    with pytest.raises(ValueError, match="no always-available robot No-Op"):
+        always_wait(dataclasses.replace(game, available_robot=available))

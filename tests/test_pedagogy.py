@@ -5,6 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from study.choice import tied_best
 from study.domains.decluttering import (
     PRESETS,
     DeclutterConfig,
@@ -16,7 +17,7 @@ from study.domains.decluttering import (
 )
 from study.humans import pedagogic_human
 from study.interaction import interact
-from study.pedagogy import PragPedSolution
+from study.pedagogy import DEFAULT_LOOKAHEAD, PragPedSolution, robot_marginal
 from study.robots.base import Step
 from study.robots.bayesian import bal
 from study.robots.pragped import pragped
@@ -73,6 +74,22 @@ def test_exact_recursion_matches_the_naive_tree_on_random_games(case, model, bet
         assert_node_matches(
             node, naive.pedagogic_node(game, beta, t, int(s), belief, model, literal=literal), game, s
         )
+
+
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("lookahead", [1, 2, 3])
+def test_a_lookahead_of_k_follows_the_belief_k_levels_down_the_naive_tree(lookahead, model):
+    config = DeclutterConfig((6.0, 2.0), (3.0, 5.0), (1, 2), distinct_permutations((6.0, 2.0)))
+    game = declutter_game(
+        config, preset=dataclasses.replace(PRESETS["paper"], horizon=4), types=(HEAVY, LIGHT)
+    )
+    s, belief = game.initial_state, [0.3, 0.7]
+    node = PragPedSolution(game, lookahead=lookahead, pedagogic_model=model).node(0, s, np.array(belief))
+    expected = naive.pedagogic_node(game, 1.0, 0, s, belief, model, depth=lookahead)
+    assert_node_matches(node, expected, game, s)
+    if lookahead < 3:  # here the k-th level of learning changes the root's scores
+        shallower = naive.pedagogic_node(game, 1.0, 0, s, belief, model, depth=lookahead - 1)
+        assert not np.allclose(expected[2], shallower[2], atol=1e-9)
 
 
 def test_a_lookahead_as_long_as_the_round_is_the_exact_solution():
@@ -294,3 +311,85 @@ def test_prag_ped_ties_bal_with_a_rational_pedagogic_human_only_when_it_reads_th
     baseline_5, _ = _final_round(_bal, preset, "marginal", 5.0)
     assert abs(marginal - baseline_5) < 0.01
     assert marginal_stalls < conditioned_stalls
+
+
+def test_robot_marginal_is_the_mean_over_the_available_robot_actions():
+    Q = np.arange(2 * 3 * 2, dtype=float).reshape(2, 3, 2) ** 1.5  # [s, a_r, a_h]
+    available = np.array([[True, False, True], [True, True, True]])
+    mean = robot_marginal(Q, available)
+    assert mean.shape == (2, 1, 2)
+    assert np.allclose(mean[0, 0], (Q[0, 0] + Q[0, 2]) / 2) and np.allclose(mean[1, 0], Q[1].mean(axis=0))
+
+
+def test_the_factories_defaults_are_the_documented_ones():
+    game = dishwasher_game()
+    robot = pragped(game)
+    assert (robot.name, robot.beta, robot.lookahead, robot.seed, robot.pedagogic_model) == (
+        "Prag-Ped",
+        1.0,
+        DEFAULT_LOOKAHEAD,
+        0,
+        "conditioned",
+    )
+    assert (robot.solution.beta, robot.solution.lookahead, robot.solution.pedagogic_model) == (
+        1.0,
+        1,
+        "conditioned",
+    )
+    marginal = pragped(game, pedagogic_model="marginal", beta=2.0, lookahead=None)
+    assert (marginal.solution.beta, marginal.solution.lookahead, marginal.solution.pedagogic_model) == (
+        2.0,
+        None,
+        "marginal",
+    )
+    human = pedagogic_human(game, 1)
+    assert (human.name, human.theta, human.beta, human.may_noop) == ("pedagogic", 1, float("inf"), True)
+    assert (human.solution.beta, human.solution.lookahead, human.solution.pedagogic_model) == (
+        1.0,
+        1,
+        "conditioned",
+    )
+    other = pedagogic_human(game, 0, model_beta=3.0, lookahead=2, pedagogic_model="marginal")
+    assert (other.solution.beta, other.solution.lookahead, other.solution.pedagogic_model) == (
+        3.0,
+        2,
+        "marginal",
+    )
+    start = human.initial_state()
+    assert np.allclose(start.belief, 0.5) and start.clock.round_index == -1
+    assert np.allclose(human.start_round(start).log_belief, start.log_belief)
+
+
+def test_prag_ped_explains_its_decision_and_breaks_ties_by_its_seed_and_clock():
+    # Two light objects worth the same to everyone: the robot's options are tied.
+    config = DeclutterConfig((5.0, 5.0), (5.0, 5.0), (1, 1), ((5.0, 5.0),))
+    game = declutter_game(config, preset=PRESETS["paper"], types=(LIGHT, LIGHT))
+    state = pragped(game).start_round(pragped(game).initial_state())
+    s = game.initial_state
+    decisions = [pragped(game, seed=k).decide(state, s) for k in range(30)]
+    node = pragped(game).solution.node(0, s, state.belief)
+    tied = set(tied_best(node.robot_scores))
+    assert len(tied) == 2
+    assert {d.action for d in decisions} == tied  # some seeds pick each of the tied actions
+    assert [d.action for d in decisions] == [pragped(game, seed=k).decide(state, s).action for k in range(30)]
+    for d in decisions:
+        assert np.array_equal(d.scores, node.robot_scores)
+        assert np.array_equal(d.belief, state.belief)
+        assert np.allclose(d.predicted_human, state.belief @ node.policy[:, d.action, :])
+    later = dataclasses.replace(state, clock=dataclasses.replace(state.clock, round_index=1))
+    assert [pragped(game, seed=k).decide(later, s).action for k in range(30)] != [d.action for d in decisions]
+
+
+def test_prag_ped_and_the_pedagogic_human_reject_what_they_cannot_use():
+    game = dishwasher_game()
+    with pytest.raises(ValueError, match="start_round must be called before decide"):
+        pragped(game).decide(pragped(game).initial_state(), game.initial_state)
+    with pytest.raises(ValueError, match="seed must be non-negative, got -1"):
+        pragped(game, seed=-1)
+    for theta in (-1, 2):
+        with pytest.raises(ValueError, match=f"theta {theta} is not a hypothesis index in \\[0, 2\\)"):
+            pedagogic_human(game, theta)
+    solution = PragPedSolution(game, lookahead=1)
+    end = int(np.flatnonzero(game.terminal)[0])
+    with pytest.raises(ValueError, match=f"human action 0 is not available in state {end}"):
+        solution.update_log_belief(np.log([0.5, 0.5]), 0, end, 2, 0)

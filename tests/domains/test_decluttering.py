@@ -11,6 +11,7 @@ from study.domains.decluttering import (
     DeclutterConfig,
     ObjectType,
     declutter_game,
+    dishwasher_game,
     distinct_permutations,
     get_preset,
     sample_configuration,
@@ -215,3 +216,16 @@ def test_composite_reward_is_linear_in_the_reward_features(case):
     )
     reachable = game.T > 0
     assert np.allclose((game.reward_features @ weights)[reachable], game.composite_reward(theta)[reachable])
+
+
+def test_the_sampler_takes_any_number_of_types_but_none():
+    one = sample_configuration(np.random.default_rng(1), PRESETS["authors-code"], (3,))
+    assert len(one.human_values) == 1 and one.counts == (3,) and one.hypotheses == (one.human_values,)
+    assert all(isinstance(v, float) for v in one.human_values)
+    with pytest.raises(ValueError, match="counts must name at least one object type"):
+        sample_configuration(np.random.default_rng(1), PRESETS["paper"], ())
+
+
+def test_the_dishwasher_is_named():
+    assert dishwasher_game().name == "dishwasher"
+    assert dishwasher_game().hypothesis_names == ("10,4", "4,10")
