@@ -53,7 +53,7 @@ def update_log_belief(log_belief: FloatArray, potential: FloatArray, beta: float
     """One BIRL update ``b(θ) ∝ exp(β r(s_t, a_t^h | θ)) b_0(θ)`` (Algorithm 1, lines 4-6; Eq. 1).
 
     Args:
-        log_belief: ``log b_0[θ]``, normalised.
+        log_belief: ``log b_0[θ]``, normalised (a leading batch axis is allowed).
         potential: ``r(s_t, a_t^h | θ)`` for the observed state and human action, as ``[θ]``.
         beta: the robot's model of the human's rationality ``β``.
 
@@ -89,5 +89,5 @@ def entropy(log_belief: FloatArray) -> FloatArray:
     if n == 1:
         return np.zeros(log_belief.shape[:-1])
     p = np.exp(log_belief)
-    terms = np.where(p > 0, p * log_belief, 0.0)
+    terms = p * np.where(p > 0, log_belief, 0.0)  # 0 log 0 = 0, without computing 0 * -inf
     return np.asarray(np.clip(-terms.sum(axis=-1) / np.log(n), 0.0, 1.0))

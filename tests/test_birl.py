@@ -1,4 +1,5 @@
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ from study.humans import optimistic_human
 from study.interaction import interact
 from study.robots.bayesian import baisl, bal
 from tests import naive
-from tests.strategies import declutter_cases
+from tests.strategies import declutter_cases, games
 
 
 def test_best_case_reward_puts_the_robot_action_inside_t_and_r():
@@ -108,9 +109,9 @@ LAMBDAS = st.sampled_from([0.6, 0.9, 1.0])
 BETAS = st.sampled_from([0.5, 1.0, 5.0])
 
 
-@given(declutter_cases(), LAMBDAS)
+@given(games(), LAMBDAS)
 def test_best_case_reward_and_potentials_match_eq_2_and_line_3(case, lam):
-    game, *_ = case
+    game, _ = case
     r_bc = best_case_reward(game)
     r = potentials(game, lam)
     for theta, s, a_h in itertools.product(
@@ -123,9 +124,9 @@ def test_best_case_reward_and_potentials_match_eq_2_and_line_3(case, lam):
         assert r[theta, s, a_h] == pytest.approx(naive.potential(game, lam, theta, s, a_h), abs=1e-12)
 
 
-@given(declutter_cases(), LAMBDAS, BETAS, st.integers(0, 2**31 - 1))
+@given(games(), LAMBDAS, BETAS, st.integers(0, 2**31 - 1))
 def test_update_predicted_policy_and_entropy_match_algorithm_1(case, lam, beta, seed):
-    game, *_ = case
+    game, _ = case
     rng = np.random.default_rng(seed)
     belief = list(rng.dirichlet(np.ones(game.n_hypotheses)))
     r = potentials(game, lam)
@@ -156,3 +157,25 @@ def test_actions_within_the_tie_tolerance_of_the_best_best_case_reward_are_both_
     assert r[0] == 0.9
     assert r[1] == (0.9 if tied else pytest.approx(0.1))
     assert r[2] == pytest.approx(0.1)
+
+
+def test_entropy_of_beliefs_with_impossible_hypotheses_and_its_clipping():
+    # A hypothesis with probability exactly 0 (log 0 = -inf) contributes nothing: 0 log 0 = 0.
+    half = math.log(0.5)
+    assert entropy(np.array([half, half, -np.inf])) == pytest.approx(math.log(2) / math.log(3), abs=1e-15)
+    assert entropy(np.array([0.0, -np.inf])) == 0.0
+    # Beliefs a hair off normalisation stay in [0, 1].
+    assert entropy(np.array([1e-15, -50.0])) == 0.0
+    assert entropy(np.log(np.array([0.5, 0.5])) - 1e-9) == 1.0
+    # A batch of beliefs: one entropy per row.
+    batch = np.array([[math.log(0.5), math.log(0.5)], [0.0, -np.inf]])
+    assert entropy(batch).tolist() == [1.0, 0.0]
+
+
+def test_the_update_works_on_a_batch_of_beliefs_row_by_row():
+    log_b = np.log(np.array([[0.2, 0.3, 0.5], [0.6, 0.3, 0.1]]))
+    potential = np.array([0.9, 0.1, 0.9])
+    batch = update_log_belief(log_b, potential, 2.0)
+    for row, updated in zip(log_b, batch, strict=True):
+        assert np.allclose(updated, update_log_belief(row, potential, 2.0))
+        assert np.exp(updated).sum() == pytest.approx(1.0)

@@ -10,7 +10,7 @@ from study.domains.decluttering import dishwasher_game
 from study.game import ICPLGame
 from study.planning import backward_induction, belief_expected_reward, optimal_return
 from tests import naive
-from tests.strategies import declutter_cases
+from tests.strategies import declutter_cases, games
 
 
 def _fields(game: ICPLGame) -> dict:
@@ -112,9 +112,9 @@ def test_composite_and_expected_rewards_match_the_naive_sums(case, weights):
         game.composite_reward(game.n_hypotheses)
 
 
-@given(declutter_cases(horizon=4), st.sampled_from([1.0, 0.99, 0.8]), st.integers(0, 2**31 - 1))
+@given(games(horizon=4), st.sampled_from([1.0, 0.99, 0.8]), st.integers(0, 2**31 - 1))
 def test_backward_induction_matches_the_naive_time_indexed_recursion(case, gamma, seed):
-    game, *_ = case
+    game, _ = case
     belief = np.random.default_rng(seed).dirichlet(np.ones(game.n_hypotheses))
     Q = backward_induction(game, belief_expected_reward(game, belief), gamma=gamma)
     expected = naive.q_values(game, lambda s, a_r, a_h: naive.belief_reward(game, belief, s, a_r, a_h), gamma)
@@ -126,10 +126,9 @@ def test_backward_induction_matches_the_naive_time_indexed_recursion(case, gamma
             assert np.all(Q[t, s][~game.available_joint[s]] == -np.inf)
 
 
-@given(declutter_cases(horizon=4))
+@given(games(horizon=4))
 def test_the_optimum_and_the_best_return_with_a_waiting_robot_match_the_naive_ones(case):
-    game, config, *_ = case
-    theta = config.true_hypothesis
+    game, theta = case
     assert optimal_return(game, theta) == pytest.approx(naive.optimum(game, theta), abs=1e-9)
     noop = game.robot_noop
     waiting = dataclasses.replace(
@@ -138,8 +137,18 @@ def test_the_optimum_and_the_best_return_with_a_waiting_robot_match_the_naive_on
     assert optimal_return(game, theta, robot_action=noop) == pytest.approx(
         naive.optimum(waiting, theta), abs=1e-9
     )
-    with pytest.raises(ValueError, match="not available in every state"):
-        optimal_return(game, theta, robot_action=0 if game.n_states > 1 else game.n_robot_actions)
+    everywhere = [a for a in range(game.n_robot_actions) if game.available_robot[:, a].all()]
+    somewhere = [a for a in range(game.n_robot_actions) if a not in everywhere]
+    for a in everywhere:  # action 0 included for the arbitrary games
+        held = dataclasses.replace(
+            game, available_robot=np.eye(game.n_robot_actions, dtype=bool)[[a] * game.n_states]
+        )
+        assert optimal_return(game, theta, robot_action=a) == pytest.approx(
+            naive.optimum(held, theta), abs=1e-9
+        )
+    for a in [*somewhere, -1, game.n_robot_actions]:
+        with pytest.raises(ValueError, match="not available in every state"):
+            optimal_return(game, theta, robot_action=a)
 
 
 def test_dishwasher_steps_carry_the_rewards_printed_in_figure_6():

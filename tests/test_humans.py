@@ -7,7 +7,7 @@ from study.birl import best_case_reward
 from study.domains.decluttering import dishwasher_game
 from study.humans import expected_reward_human, optimistic_human
 from tests import naive
-from tests.strategies import declutter_cases
+from tests.strategies import declutter_cases, games
 
 BETAS = st.sampled_from([float("inf"), 0.5, 1.0, 5.0])
 
@@ -73,10 +73,9 @@ def test_human_theta_must_be_a_hypothesis():
         expected_reward_human(dishwasher_game(), 5)
 
 
-@given(declutter_cases(), BETAS, st.booleans(), st.sampled_from(["optimistic", "expected"]))
+@given(games(), BETAS, st.booleans(), st.sampled_from(["optimistic", "expected"]))
 def test_myopic_humans_match_the_naive_definitions_of_section_9_3_1(case, beta, may_noop, kind):
-    game, config, *_ = case
-    theta = config.true_hypothesis
+    game, theta = case
     make, reference = {
         "optimistic": (optimistic_human, naive.optimistic_policy),
         "expected": (expected_reward_human, naive.expected_policy),
@@ -98,3 +97,16 @@ def test_a_human_that_may_not_wait_waits_only_when_nothing_else_is_left():
     assert start[wait] == 0 and start[cup] > 0 and start[bowl] > 0
     end = int(np.flatnonzero(game.terminal)[0])
     assert human.policy(None, end).tolist() == [0.0, 0.0, 1.0]
+
+
+def test_the_factories_label_their_humans_and_check_the_hypothesis():
+    game = dishwasher_game()
+    assert (
+        optimistic_human(game, 0).name == "optimistic" and expected_reward_human(game, 1).name == "expected"
+    )
+    for make in (optimistic_human, expected_reward_human):
+        human = make(game, 1)
+        assert (human.theta, human.beta, human.may_noop) == (1, float("inf"), True)
+        for theta in (-1, game.n_hypotheses):
+            with pytest.raises(ValueError, match=f"theta {theta} is not a hypothesis index in \\[0, 2\\)"):
+                make(game, theta)

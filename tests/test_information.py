@@ -11,7 +11,7 @@ from study.birl import potentials, predicted_policy
 from study.domains.space_fortress import figure_11_game
 from study.information import best_case_entropy, information_gain, information_switch
 from tests import naive
-from tests.strategies import declutter_cases
+from tests.strategies import games
 
 LAMBDAS = st.sampled_from([0.6, 0.9])
 BETAS = st.sampled_from([1.0, 5.0])
@@ -22,9 +22,9 @@ def binary_entropy(p):
     return -(p * math.log(p) + (1 - p) * math.log(1 - p)) / math.log(2)
 
 
-@given(declutter_cases(), LAMBDAS, BETAS, st.integers(0, 2**31 - 1))
+@given(games(), LAMBDAS, BETAS, st.integers(0, 2**31 - 1))
 def test_information_gain_matches_eqs_6_and_7(case, lam, beta, seed):
-    game, *_ = case
+    game, _ = case
     rng = np.random.default_rng(seed)
     belief = list(rng.dirichlet(np.ones(game.n_hypotheses)))
     log_belief = np.log(belief)
@@ -39,9 +39,9 @@ def test_information_gain_matches_eqs_6_and_7(case, lam, beta, seed):
         assert gain[a_r] == pytest.approx(naive.information_gain(game, lam, beta, belief, s, a_r), abs=1e-12)
 
 
-@given(declutter_cases(), LAMBDAS, BETAS, st.integers(0, 2**31 - 1), st.booleans())
+@given(games(), LAMBDAS, BETAS, st.integers(0, 2**31 - 1), st.booleans())
 def test_the_switch_matches_the_text_of_eq_9(case, lam, beta, seed, tie):
-    game, *_ = case
+    game, _ = case
     rng = np.random.default_rng(seed)
     belief = rng.dirichlet(np.ones(game.n_hypotheses))
     if tie and game.n_hypotheses > 1:  # two hypotheses share the top belief
@@ -92,3 +92,12 @@ def test_figure_11_information_gains_by_hand():
     p = mixture[PB]
     assert gain[PB] == pytest.approx((1 - p) * most, abs=1e-12)
     assert (round(gain[WAIT], 3), round(gain[PB], 3)) == (0.107, 0.066)
+
+
+def test_the_switch_counts_the_tolerances_own_edge_as_a_tie():
+    disagree = np.array([[0.6, 0.3, 0.1], [0.2, 0.7, 0.1]])
+    # Log beliefs exactly 1e-9 apart are tied at the top: both hypotheses count, and they disagree.
+    assert information_switch(np.array([0.0, -1e-9]), disagree) == 1.0
+    # An action within 1e-12 of a hypothesis' most likely one is one of its most likely actions.
+    edge = np.array([[0.5, 0.5 - 1e-12, 0.0], [0.1, 0.9, 0.0]])
+    assert information_switch(np.log([0.5, 0.5]), edge) == 0.0

@@ -9,12 +9,13 @@ from hypothesis import strategies as st
 
 from study.domains.decluttering import dishwasher_game
 from study.domains.space_fortress import figure_11_game
-from study.humans import expected_reward_human, optimistic_human
+from study.humans import expected_reward_human, optimistic_human, pedagogic_human
 from study.interaction import fraction_of_baseline_gap, fraction_of_optimal, interact
 from study.robots.bayesian import baisl, bal
+from study.robots.pragped import pragped
 from study.robots.wait import always_wait
 from tests import naive
-from tests.strategies import declutter_cases
+from tests.strategies import games
 
 
 @pytest.mark.parametrize(
@@ -53,14 +54,13 @@ def test_a_baseline_that_reaches_the_optimum_is_refused(baseline):
 
 
 @given(
-    declutter_cases(max_count=2, horizon=5),
+    games(horizon=5),
     st.integers(0, 2**31 - 1),
     st.sampled_from(["bal", "baisl", "wait"]),
     st.sampled_from([float("inf"), 1.0]),
 )
 def test_a_rounds_return_is_the_sum_of_the_naive_composite_rewards_of_its_steps(case, seed, robot_name, beta):
-    game, config, *_ = case
-    theta = config.true_hypothesis
+    game, theta = case
     robot = {"bal": bal, "baisl": baisl, "wait": always_wait}[robot_name](game, seed=seed)
     human = expected_reward_human(game, theta, beta=beta)
     result = interact(game, theta, robot, human, rounds=3, rng=np.random.default_rng(seed))
@@ -135,3 +135,24 @@ def test_the_robot_that_always_waits_by_its_defaults():
     available[game.initial_state, 1] = True
     with pytest.raises(ValueError, match="no always-available robot No-Op"):
         always_wait(dataclasses.replace(game, available_robot=available))
+
+
+def test_a_round_with_the_pedagogic_human_keeps_its_model_of_the_robots_belief_in_step():
+    game = dishwasher_game()
+    robot = pragped(game)
+    human = pedagogic_human(game, 0, solution=robot.solution)
+    result = interact(game, 0, robot, human, rounds=2, rng=np.random.default_rng(1))
+    # The human models the Prag-Ped robot's belief: replaying the steps through the human gives,
+    # before every step, the belief the robot decided with.
+    state = human.initial_state()
+    for played in result.rounds:
+        state = human.start_round(state)
+        for record in played.steps:
+            assert np.allclose(state.belief, record.decision.belief)
+            state = human.observe(state, record.step)
+
+
+def test_interact_needs_a_round():
+    game = dishwasher_game()
+    with pytest.raises(ValueError, match="rounds must be at least 1, got 0"):
+        interact(game, 0, bal(game), optimistic_human(game, 0), rounds=0, rng=np.random.default_rng(0))

@@ -22,7 +22,7 @@ from study.robots.base import Step
 from study.robots.bayesian import bal
 from study.robots.pragped import pragped
 from tests import naive
-from tests.strategies import declutter_cases
+from tests.strategies import declutter_cases, random_games
 
 MODELS = ("conditioned", "marginal")
 
@@ -57,13 +57,15 @@ def test_exact_recursion_matches_a_naive_tree_evaluation(horizon, types, model):
 
 
 @given(
-    declutter_cases(max_types=2, max_count=1, horizon=3),
+    st.one_of(
+        declutter_cases(max_types=2, max_count=1, horizon=3).map(lambda case: case[0]),
+        random_games(max_states=3, max_actions=2, max_hypotheses=2),
+    ),
     st.sampled_from(MODELS),
     st.sampled_from([1.0, 5.0]),
     st.integers(0, 2**31 - 1),
 )
-def test_exact_recursion_matches_the_naive_tree_on_random_games(case, model, beta, seed):
-    game, *_ = case
+def test_exact_recursion_matches_the_naive_tree_on_random_games(game, model, beta, seed):
     rng = np.random.default_rng(seed)
     belief = list(rng.dirichlet(np.ones(game.n_hypotheses)))
     t = int(rng.integers(game.horizon))

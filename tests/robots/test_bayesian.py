@@ -20,7 +20,7 @@ from study.planning import backward_induction, optimal_return
 from study.robots.base import Decision, RoundClock, Step
 from study.robots.bayesian import baisl, bal
 from tests import naive
-from tests.strategies import declutter_cases
+from tests.strategies import declutter_cases, games
 
 CUP, BOWL, NOOP = 0, 1, 2
 NOOP_LIGHT = 1  # the No-Op of a one-type game
@@ -113,7 +113,7 @@ def _naive_round_check(robot, game, rng, weight, n_rounds, learning_starts_round
 
 
 @given(
-    declutter_cases(max_count=2, horizon=3),
+    games(horizon=3),
     st.integers(0, 2**31 - 1),
     st.sampled_from([0.0, 10.0]),
     st.sampled_from([1.0, 5.0]),
@@ -124,7 +124,7 @@ def test_every_decision_of_a_round_follows_the_naive_eqs_4_and_8_at_its_own_step
 ):
     # A horizon of 3 steps with up to 6 objects: what remains to do depends on the step, so the
     # value function the robot reads must be the one of its own step (t steps taken, 3 - t left).
-    game, *_ = case
+    game, _ = case
     make = bal if weight == 0 else lambda g, **kw: baisl(g, info_gain_weight=weight, **kw)
     robot = make(game, beta=beta, learning_starts_round=learning_starts_round, seed=seed)
     _naive_round_check(robot, game, np.random.default_rng(seed), weight, 2, learning_starts_round)
@@ -302,3 +302,40 @@ def test_learners_reach_95_percent_of_optimal_by_round_6_with_a_rational_optimis
         result = interact(game, theta, robot, human, rounds=6, rng=np.random.default_rng(10_000 + i))
         final_round.append(result.fractions[-1])
     assert np.mean(final_round) >= 0.95
+
+
+def test_the_factories_defaults_and_labels_are_the_documented_ones():
+    game = dishwasher_game()
+    learner, seeker = bal(game), baisl(game)
+    assert (learner.name, learner.lam, learner.beta, learner.info_gain_weight, learner.seed) == (
+        "BaL",
+        0.9,
+        1.0,
+        0.0,
+        0,
+    )
+    assert (seeker.name, seeker.lam, seeker.beta, seeker.info_gain_weight, seeker.seed) == (
+        "BaISL",
+        0.9,
+        1.0,
+        10.0,
+        0,
+    )
+    assert learner.learning_starts_round == seeker.learning_starts_round == 0
+    decision = learner.decide(learner.start_round(learner.initial_state()), game.initial_state)
+    assert decision.information_gain is None and decision.alpha is None and decision.reward_scores is None
+
+
+@pytest.mark.parametrize("make", [bal, baisl])
+def test_ties_are_broken_by_the_seed_and_the_clock(make):
+    # Two light objects worth the same to everyone and a single hypothesis: taking either is tied.
+    light = ObjectType("light", heavy=False, fragile=False)
+    config = DeclutterConfig((5.0, 5.0), (5.0, 5.0), (1, 1), ((5.0, 5.0),))
+    game = declutter_game(config, preset=PRESETS["paper"], types=(light, light))
+    state = make(game).start_round(make(game).initial_state())
+    s = game.initial_state
+    actions = [make(game, seed=k).decide(state, s).action for k in range(30)]
+    assert set(actions) == {0, 1}
+    assert actions == [make(game, seed=k).decide(state, s).action for k in range(30)]
+    later = dataclasses.replace(state, clock=RoundClock(1, 0))
+    assert [make(game, seed=k).decide(later, s).action for k in range(30)] != actions

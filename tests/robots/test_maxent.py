@@ -32,7 +32,7 @@ from study.robots.maxent import (
 )
 from study.robots.registry import make_robot
 from tests import naive
-from tests.strategies import declutter_cases
+from tests.strategies import declutter_cases, games
 
 # Features of the paper's three types: robot removed (hf, hn, lf), human removed (hf, hn, lf), step.
 HEAVY_PAIRS = ((0, 3), (1, 4))
@@ -140,10 +140,10 @@ def test_forward_pass_matches_brute_force_enumeration_of_rounds(case, seed):
     assert np.ptp(log_ratio) < 1e-9
 
 
-@given(declutter_cases(horizon=3), st.integers(0, 2**31 - 1))
+@given(games(horizon=3), st.integers(0, 2**31 - 1))
 def test_soft_backward_pass_matches_the_naive_recursion(case, seed):
-    game, *_ = case
-    reward = expected_features(game) @ random_weights(game, np.random.default_rng(seed))
+    game, _ = case
+    reward = np.random.default_rng(seed).normal(size=game.available_joint.shape)
     solution = soft_backward(game, reward)
     Q, V, policy = naive.soft_values(game, lambda s, a_r, a_h: float(reward[s, a_r, a_h]))
     for t in range(game.horizon):
