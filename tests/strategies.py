@@ -101,3 +101,28 @@ def games(draw: st.DrawFn, horizon: int | None = None, **sizes: int):
     if horizon is not None:
         game = dataclasses.replace(game, horizon=horizon)
     return game, draw(st.integers(0, game.n_hypotheses - 1))
+
+
+def one_step_game(human_rewards: list[float], robot_actions: int = 1) -> ICPLGame:
+    """One state, then the end: each human action ``a`` pays ``human_rewards[a]`` whatever the robot does."""
+    A_h = len(human_rewards)
+    T = np.zeros((2, robot_actions, A_h, 2))
+    T[:, :, :, 1] = 1.0
+    R_task = np.zeros_like(T)
+    R_task[0, :, :, 1] = np.array(human_rewards)[None, :]
+    return ICPLGame(
+        name="one step",
+        T=T,
+        R_task=R_task,
+        R_robot=np.zeros_like(T),
+        R_human=np.zeros((1, *T.shape)),
+        available_robot=np.ones((2, robot_actions), dtype=bool),
+        available_human=np.ones((2, A_h), dtype=bool),
+        terminal=np.array([False, True]),
+        initial_state=0,
+        horizon=1,
+        robot_actions=tuple(f"r{a}" for a in range(robot_actions)),
+        human_actions=tuple(f"h{a}" for a in range(A_h)),
+        state_names=("start", "end"),
+        hypothesis_names=("θ",),
+    )

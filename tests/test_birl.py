@@ -6,13 +6,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from study.birl import best_case_reward, entropy, potentials, predicted_policy, update_log_belief
+from study.birl import best_case_reward, check_beta, entropy, potentials, predicted_policy, update_log_belief
 from study.domains.decluttering import PRESETS, DeclutterConfig, ObjectType, declutter_game, dishwasher_game
 from study.humans import optimistic_human
 from study.interaction import interact
 from study.robots.bayesian import baisl, bal
 from tests import naive
-from tests.strategies import declutter_cases, games
+from tests.strategies import declutter_cases, games, one_step_game
 
 
 def test_best_case_reward_puts_the_robot_action_inside_t_and_r():
@@ -179,3 +179,16 @@ def test_the_update_works_on_a_batch_of_beliefs_row_by_row():
     for row, updated in zip(log_b, batch, strict=True):
         assert np.allclose(updated, update_log_belief(row, potential, 2.0))
         assert np.exp(updated).sum() == pytest.approx(1.0)
+
+
+def test_the_beta_messages_say_what_is_allowed():
+    with pytest.raises(ValueError, match=r"^beta must be positive, got 0.0$"):
+        check_beta(0.0, allow_infinite=True)
+    with pytest.raises(ValueError, match=r"^beta must be positive and finite, got inf$"):
+        check_beta(float("inf"), allow_infinite=False)
+
+
+def test_the_threshold_counts_the_tolerances_own_edge_as_a_best_action():
+    # Best-case rewards exactly 1e-9 apart (a game whose arrays give them exactly).
+    game = one_step_game(human_rewards=[1.0, 1.0 - 1e-9, 0.0])
+    assert potentials(game, 0.9)[0, 0].tolist() == [0.9, 0.9, pytest.approx(0.1)]

@@ -16,6 +16,7 @@ from study.domains.space_fortress import (
     available_actions,
     figure_11_game,
     mirror,
+    reachable_histories,
     sample_configuration,
     space_fortress_game,
     step_outcome,
@@ -377,3 +378,13 @@ def test_invalid_parameters_raise_value_errors():
         step_outcome(START, WAIT, 5)
     with pytest.raises(ValueError, match="one entry per task action"):
         mirror((1.0, 2.0))
+
+
+def test_the_game_carries_its_settings_and_histories():
+    game = space_fortress_game(FIGURE_11_CONFIG, gamma=0.5, name="x")
+    assert (game.name, game.gamma, game.robot_noop, game.human_noop) == ("x", 0.5, WAIT, WAIT)
+    assert game.metadata["histories"] == reachable_histories()
+    assert figure_11_game().name == "team space fortress (figure 11)"
+    # A human that may not wait chooses among the task actions while one is available.
+    human = optimistic_human(game, 0, beta=1.0, may_noop=False)
+    assert human.policy(human.initial_state(), game.initial_state)[WAIT] == 0.0

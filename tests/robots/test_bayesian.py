@@ -18,7 +18,7 @@ from study.humans import optimistic_human
 from study.interaction import interact
 from study.planning import backward_induction, optimal_return
 from study.robots.base import Decision, RoundClock, Step
-from study.robots.bayesian import baisl, bal
+from study.robots.bayesian import BayesianLearner, baisl, bal
 from tests import naive
 from tests.strategies import declutter_cases, games
 
@@ -339,3 +339,17 @@ def test_ties_are_broken_by_the_seed_and_the_clock(make):
     assert actions == [make(game, seed=k).decide(state, s).action for k in range(30)]
     later = dataclasses.replace(state, clock=RoundClock(1, 0))
     assert [make(game, seed=k).decide(later, s).action for k in range(30)] != actions
+
+
+@pytest.mark.parametrize(
+    ("parameters", "message"),
+    [
+        ({"info_gain_weight": -1.0}, "info_gain_weight must be finite and non-negative, got -1.0"),
+        ({"info_gain_weight": float("inf")}, "info_gain_weight must be finite and non-negative, got inf"),
+        ({"seed": -3}, "seed must be non-negative, got -3"),
+        ({"learning_starts_round": -1}, "learning_starts_round must be non-negative, got -1"),
+    ],
+)
+def test_the_learner_rejects_bad_parameters_with_what_was_wrong(parameters, message):
+    with pytest.raises(ValueError, match=message):
+        BayesianLearner(dishwasher_game(), **parameters)

@@ -511,3 +511,43 @@ def test_maxent_starts_low_improves_and_stays_below_bal(preset_name):
     assert np.all((np.array(maxent_fractions) >= 0) & (np.array(maxent_fractions) <= 1 + 1e-9))
     assert maxent_mean[1:].mean() > maxent_mean[0]
     assert maxent_mean[-1] < np.mean(bal_fractions, axis=0)[-1]
+
+
+def test_the_weights_are_refit_on_the_step_that_ends_a_round_at_a_terminal_state():
+    game = small_game(horizon=6)
+    robot = maxent(game, iterations=20)
+    state = robot.start_round(robot.initial_state())
+    s = game.initial_state
+    # Both lift the two heavy objects, then the human takes the light one: the table is empty.
+    steps = []
+    for a_r, a_h in ((0, 0), (1, 1), (3, 2)):
+        s2 = int(np.argmax(game.T[s, a_r, a_h]))
+        steps.append(Step(s, a_r, a_h, s2))
+        s = s2
+    assert game.terminal[s]
+    for step in steps[:-1]:
+        state = robot.observe(state, step)
+        assert np.all(state.weights == 0)
+    state = robot.observe(state, steps[-1])
+    assert np.array_equal(state.weights, fit_weights(game, [tuple(steps)], iterations=20, l2=0.1))
+    assert not state.weights.flags.writeable
+
+
+def test_the_predicted_human_is_the_soft_policys_human_marginal_and_actions_are_checked():
+    game = small_game(horizon=3)
+    robot = maxent(game, iterations=20)
+    state = robot.start_round(robot.initial_state())
+    s = game.initial_state
+    weights = np.array([0.8, -0.3, 0.5, 0.2, 0.9, 1.2, -0.6])
+    state = dataclasses.replace(state, weights=weights)
+    decision = robot.decide(state, s)
+    _, _, policy = naive.soft_values(
+        game, lambda x, a_r, a_h: float((expected_features(game) @ weights)[x, a_r, a_h])
+    )
+    marginal = [
+        sum(p for (a_r, a_h), p in policy[0][s].items() if a_h == b) for b in range(game.n_human_actions)
+    ]
+    assert np.allclose(decision.predicted_human, marginal, atol=1e-12)
+    for bad in (Step(s, game.n_robot_actions, 0, s), Step(s, 0, game.n_human_actions, s)):
+        with pytest.raises(ValueError, match="is not available in state"):
+            robot.observe(state, bad)
