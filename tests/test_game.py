@@ -33,6 +33,23 @@ def test_arrays_are_read_only():
         game.T[0, 0, 0, 0] = 0.5
     with pytest.raises(ValueError, match="read-only"):
         game.expected_composite_reward[0, 0, 0, 0] = 1.0
+    assert not game.available_joint.flags.writeable
+
+
+def test_construction_copies_and_converts_its_arrays():
+    # Integer rewards and 0/1 masks are converted; the caller's arrays stay its own and writable.
+    fields = _fields(dishwasher_game())
+    R_task = fields["R_task"].astype(int)
+    available = fields["available_robot"].astype(int)
+    features = fields["reward_features"].astype(int)
+    game = ICPLGame(**{**fields, "R_task": R_task, "available_robot": available, "reward_features": features})
+    assert game.R_task.dtype == np.float64 and game.available_robot.dtype == np.bool_
+    assert game.reward_features.dtype == np.float64
+    T = fields["T"].copy()
+    game = ICPLGame(**{**fields, "T": T})
+    assert T.flags.writeable and not np.shares_memory(T, game.T)
+    T[0, 0, 0] = 0.0
+    assert game.T[0, 0, 0].sum() == 1.0
 
 
 @pytest.mark.parametrize(
@@ -48,6 +65,16 @@ def test_arrays_are_read_only():
         ("gamma", 1.5, "gamma must lie in"),
         ("robot_actions", ("a", "b"), "robot_actions has 2 entries, expected 3"),
         ("human_noop", 5, "human_noop 5"),
+        ("human_noop", 3, r"human_noop 3 is not an action index in \[0, 3\)"),
+        ("robot_noop", -1, r"robot_noop -1 is not an action index in \[0, 3\)"),
+        ("R_human", np.zeros((0, 8, 3, 3, 8)), r"R_human must have shape \(Θ, 8, 3, 3, 8\) with Θ > 0"),
+        ("R_human", np.zeros((2, 8, 3, 3, 7)), r"R_human must have shape"),
+        ("R_human", np.zeros((2, 8, 3, 3)), r"R_human must have shape"),
+        ("metric_offset", float("inf"), "metric_offset must be finite, got inf"),
+        ("gamma", -0.1, r"gamma must lie in \[0, 1\], got -0.1"),
+        ("reward_features", np.zeros((8, 3, 3, 8)), r"reward_features must have shape \(8, 3, 3, 8, 'F'\)"),
+        ("reward_features", np.zeros((8, 3, 3, 7, 5)), r"reward_features must have shape"),
+        ("feature_names", ("a",), "feature_names has 1 entries for 5 features"),
     ],
 )
 def test_construction_rejects_bad_arrays(field, value, message):
@@ -55,6 +82,46 @@ def test_construction_rejects_bad_arrays(field, value, message):
     fields[field] = value
     with pytest.raises(ValueError, match=message):
         ICPLGame(**fields)
+
+
+@pytest.mark.parametrize(
+    ("shape", "message"),
+    [
+        ((3, 2, 2, 4), r"T must have shape \(S, A_r, A_h, S\) with S, A > 0, got \(3, 2, 2, 4\)"),
+        ((0, 2, 2, 0), r"with S, A > 0, got \(0, 2, 2, 0\)"),
+        ((3, 0, 2, 3), r"with S, A > 0, got \(3, 0, 2, 3\)"),
+        ((3, 2, 0, 3), r"with S, A > 0, got \(3, 2, 0, 3\)"),
+    ],
+)
+def test_the_transition_needs_states_and_actions_on_both_sides(shape, message):
+    fields = _fields(dishwasher_game())
+    fields.update(T=np.zeros(shape), R_task=np.zeros(shape), R_robot=np.zeros(shape))
+    with pytest.raises(ValueError, match=message):
+        ICPLGame(**fields)
+
+
+@pytest.mark.parametrize("side", ["available_robot", "available_human"])
+def test_every_state_needs_an_action_for_each_agent(side):
+    fields = _fields(dishwasher_game())
+    mask = fields[side].copy()
+    mask[1] = False  # one state only: the others still have theirs
+    fields[side] = mask
+    with pytest.raises(ValueError, match=r"^every state needs at least one available action for each agent$"):
+        ICPLGame(**fields)
+
+
+def test_a_discount_of_zero_and_the_last_action_as_no_op_are_allowed():
+    fields = _fields(dishwasher_game())
+    assert ICPLGame(**{**fields, "gamma": 0.0}).gamma == 0.0
+    assert ICPLGame(**{**fields, "human_noop": 2, "robot_noop": 0}).human_noop == 2
+
+
+def test_check_state_accepts_exactly_the_state_indices():
+    game = dishwasher_game()
+    game.check_state(game.n_states - 1)
+    for s in (-1, game.n_states):
+        with pytest.raises(ValueError, match=f"state {s} is not a state index in \\[0, 8\\)"):
+            game.check_state(s)
 
 
 def test_construction_rejects_improper_probabilities():
@@ -79,6 +146,29 @@ def test_construction_rejects_rewards_out_of_terminal_states():
     R[end, 0, 0, end] = 1.0
     fields["R_task"] = R
     with pytest.raises(ValueError, match="R_task must be zero from terminal states"):
+        ICPLGame(**fields)
+    fields = _fields(dishwasher_game())
+    R = fields["R_human"].copy()
+    R[1, end, 0, 0, end] = 1.0
+    fields["R_human"] = R
+    with pytest.raises(ValueError, match=r"^R_human must be zero from terminal states$"):
+        ICPLGame(**fields)
+    fields = _fields(dishwasher_game())
+    T = fields["T"].copy()
+    T[end, 0, 0] = 0.0
+    T[end, 0, 0, end + 1] = 1.0
+    fields["T"] = T
+    with pytest.raises(ValueError, match=r"^terminal states must be absorbing$"):
+        ICPLGame(**fields)
+
+
+@pytest.mark.parametrize("field", ["T", "R_task", "R_robot", "R_human", "reward_features"])
+def test_construction_rejects_values_that_are_not_finite(field):
+    fields = _fields(dishwasher_game())
+    array = fields[field].copy()
+    array.flat[0] = np.nan
+    fields[field] = array
+    with pytest.raises(ValueError, match=f"^{field} must be finite$"):
         ICPLGame(**fields)
 
 
@@ -182,3 +272,9 @@ def test_dishwasher_steps_carry_the_rewards_printed_in_figure_6():
     assert (without, with_gain) == (23.0, 26.0)
     assert with_gain - without == 25 - 22
     assert optimal_return(game, 0) == with_gain
+
+
+def test_backward_induction_checks_the_reward_shape():
+    game = dishwasher_game()
+    with pytest.raises(ValueError, match=r"^expected_reward must have shape \(8, 3, 3\), got \(2,\)$"):
+        backward_induction(game, np.zeros(2), gamma=1.0)

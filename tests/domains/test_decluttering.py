@@ -229,3 +229,19 @@ def test_the_sampler_takes_any_number_of_types_but_none():
 def test_the_dishwasher_is_named():
     assert dishwasher_game().name == "dishwasher"
     assert dishwasher_game().hypothesis_names == ("10,4", "4,10")
+
+
+def test_the_game_carries_its_settings_and_rejects_what_it_cannot_build():
+    config = DeclutterConfig(
+        (1.0, 2.0, 3.0), (3.0, 2.0, 1.0), (1, 0, 2), distinct_permutations((1.0, 2.0, 3.0))
+    )
+    game = declutter_game(config, preset=dataclasses.replace(PRESETS["paper"], gamma=0.5), name="x")
+    assert (game.name, game.gamma, game.horizon) == ("x", 0.5, 21)
+    assert game.metadata["counts"] == (1, 0, 2) and game.metadata["types"] == PAPER_TYPES
+    assert game.metadata["states"][game.initial_state] == (1, 0, 2)
+    with pytest.raises(ValueError, match=r"^every hypothesis needs one value per object type \(3\)$"):
+        declutter_game(
+            dataclasses.replace(config, hypotheses=(config.human_values, (1.0,))), preset=PRESETS["paper"]
+        )
+    with pytest.raises(ValueError, match=r"^contested must be one of \('human', 'robot'\), got 'nobody'$"):
+        step_outcome((1,), 0, 0, (LIGHT,), "nobody")

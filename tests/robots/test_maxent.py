@@ -10,6 +10,7 @@ from study.domains.decluttering import (
     PAPER_TYPES,
     PRESETS,
     DeclutterConfig,
+    ObjectType,
     declutter_game,
     dishwasher_game,
     distinct_permutations,
@@ -551,3 +552,52 @@ def test_the_predicted_human_is_the_soft_policys_human_marginal_and_actions_are_
     for bad in (Step(s, game.n_robot_actions, 0, s), Step(s, 0, game.n_human_actions, s)):
         with pytest.raises(ValueError, match="is not available in state"):
             robot.observe(state, bad)
+
+
+def test_the_factorys_defaults_and_the_start():
+    game = small_game()
+    robot = maxent(game)
+    assert (robot.name, robot.iterations, robot.l2, robot.seed) == ("MaxEnt", 100, 0.1, 0)
+    start = robot.initial_state()
+    assert np.all(start.weights == 0) and not start.weights.flags.writeable
+
+
+def test_two_tied_actions_are_broken_by_the_seed_and_the_clock():
+    light = ObjectType("light", heavy=False, fragile=False)
+    config = DeclutterConfig((5.0,), (5.0,), (2,), ((5.0,),))
+    game = declutter_game(config, preset=PRESETS["paper"], types=(light,))
+    state = maxent(game).start_round(maxent(game).initial_state())
+    actions = [maxent(game, seed=k).decide(state, game.initial_state).action for k in range(30)]
+    assert set(actions) == {0, 1}  # w = 0: taking the object and waiting both score 0
+
+
+def test_statistics_skip_empty_rounds_and_check_their_lengths():
+    game = small_game(horizon=3)
+    s = game.initial_state
+    noop = game.robot_noop
+    step = Step(s, noop, noop, s)
+    stats = demonstration_statistics(game, [(), (step,), ()])
+    assert stats.n_rounds == 1 and stats.counts[-1] == 1
+    with pytest.raises(ValueError, match=r"^a round has 4 steps, more than the horizon of 3$"):
+        demonstration_statistics(game, [(step,) * 4])
+
+
+def test_the_shape_and_input_checks_say_what_was_wrong():
+    game = small_game(horizon=3)
+    bad = np.zeros((2, 2, 2))
+    with pytest.raises(ValueError, match=r"^reward must have shape \(8, 4, 4\), got \(2, 2, 2\)$"):
+        soft_backward(game, bad)
+    with pytest.raises(ValueError, match=r"^sources must have shape \(3, 8\), got \(2, 2, 2\)$"):
+        visitation(game, soft_backward(game, np.zeros((8, 4, 4))).policy, bad)
+    with pytest.raises(ValueError, match=r"^the objective needs at least one observed round$"):
+        objective(game, expected_features(game), demonstration_statistics(game, []), np.zeros(7), l2=0.1)
+    plain = dataclasses.replace(game, reward_features=None, feature_names=())
+    with pytest.raises(
+        ValueError, match=r"^game 'decluttering' has no reward_features for MaxEnt IRL to learn over$"
+    ):
+        demonstration_statistics(plain, [])
+    robot = maxent(game)
+    state = robot.start_round(robot.initial_state())
+    end = int(np.flatnonzero(game.terminal)[0])
+    with pytest.raises(ValueError, match=rf"^joint action \(0, 0\) is not available in state {end}$"):
+        robot.observe(state, Step(end, 0, 0, end))
