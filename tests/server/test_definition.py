@@ -187,3 +187,21 @@ def test_the_planned_analysis_is_read_from_the_study_file():
     definition = parse_study(SMALL_STUDY + text, "test.toml").definition
     assert definition.planned_contrasts() == [("bal", "baisl")]
     assert (definition.analysis.outcome, definition.analysis.participants) == ("final", 24)
+def test_the_paper_literal_pilot_differs_from_the_shipped_one_only_in_the_robots_beta():
+    # docs/experiments.md, "The pilot study file": the shipped pilot models the human with the
+    # authors' β = 5 in BaISL and BaL; pilot-paper.toml keeps the paper's β = 1.
+    shipped = load_study(DEFAULT_STUDY).definition
+    paper = load_study(DEFAULT_STUDY.with_name("pilot-paper.toml")).definition
+    betas = {p.key: p.params.get("beta") for p in shipped.partners}
+    assert betas == {"baisl": 5.0, "bal": 5.0, "pragped": 1.0, "maxent": None}
+    assert {p.key: p.params.get("beta") for p in paper.partners} == {**betas, "baisl": 1.0, "bal": 1.0}
+    same = paper.model_copy(
+        update={
+            "study": shipped.study,
+            "partners": [
+                p.model_copy(update={"params": s.params})
+                for p, s in zip(paper.partners, shipped.partners, strict=True)
+            ],
+        }
+    )
+    assert same == shipped
