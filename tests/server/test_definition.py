@@ -187,6 +187,8 @@ def test_the_planned_analysis_is_read_from_the_study_file():
     definition = parse_study(SMALL_STUDY + text, "test.toml").definition
     assert definition.planned_contrasts() == [("bal", "baisl")]
     assert (definition.analysis.outcome, definition.analysis.participants) == ("final", 24)
+
+
 def test_the_paper_literal_pilot_differs_from_the_shipped_one_only_in_the_robots_beta():
     # docs/experiments.md, "The pilot study file": the shipped pilot models the human with the
     # authors' β = 5 in BaISL and BaL; pilot-paper.toml keeps the paper's β = 1.

@@ -59,8 +59,11 @@ def test_experiments_follow_the_paper():
     assert get_experiment("figure3").betas == (1.0,)
     assert get_experiment("figure7").lambdas == (0.6, 0.7, 0.8, 0.9, 1.0)
     assert get_experiment("figure8").betas == (1.0, 2.5, 5.0, 15.0)
-    # Every figure runs the robots at the paper's β = 1 and at the authors' code's β = 5.
-    assert {e.robot_betas for e in EXPERIMENTS.values()} == {(1.0, 5.0)}
+    # Every figure runs the robots at the paper's β = 1 and at the authors' code's β = 5; the
+    # experiments beyond the paper (BaPL) take the preset's.
+    figures = {e.robot_betas for e in EXPERIMENTS.values() if e.name.startswith("figure")}
+    assert figures == {(1.0, 5.0)}
+    assert {e.robot_betas for e in EXPERIMENTS.values() if e.name.startswith("bapl")} == {None}
     for name in ("figure9", "figure10"):
         assert "wait" in get_experiment(name).robots
     for name in ("figure9", "figure10"):

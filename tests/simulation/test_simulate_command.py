@@ -87,7 +87,7 @@ def test_each_experiment_writes_its_outputs_and_is_the_same_on_one_or_two_worker
     assert len(summary) == combos * settings["rounds"]
     assert {int(r["round"]) for r in summary} == set(range(1, settings["rounds"] + 1))
     assert {r["beta"] for r in summary} == {str(b) if b == "inf" else f"{b:g}" for b in settings["betas"]}
-    assert {r["robot_beta"] for r in summary} == {"1", "5"}
+    assert {r["robot_beta"] for r in summary} == {f"{b:g}" for b in settings["robot_betas"]}
     for row in summary:
         assert 0.0 <= float(row["mean"]) <= 1.0
         assert int(row["n"]) == settings["configs"]
@@ -102,7 +102,8 @@ def test_each_experiment_writes_its_outputs_and_is_the_same_on_one_or_two_worker
 
     pairs = read_csv(one / "paired.csv")
     n_robots = len(settings["robots"])
-    assert len(pairs) == n_robots * (n_robots - 1) // 2 * combos // n_robots * settings["rounds"]
+    # every round, and the whole game as round 0
+    assert len(pairs) == n_robots * (n_robots - 1) // 2 * combos // n_robots * (settings["rounds"] + 1)
     figures = sorted(one.glob("*.png"))
     assert len(figures) >= len(settings["betas"]) * len(settings["robot_betas"]) * len(settings["lambdas"])
     assert all(f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for f in figures)
@@ -346,7 +347,7 @@ def test_a_study_file_gives_the_layout_rounds_and_participants_rewards(tmp_path)
     departed = [r for r in read_csv(out / "results.csv") if r["robot"] == "baisl"]
     assert all(0 <= float(r["departures"]) <= float(r["departed"]) <= 1 for r in departed)
     pairs = read_csv(out / "paired.csv")
-    assert {(p["robot"], p["versus"]) for p in pairs} == {("baisl", "bal")}
+    assert {(p["robot"], p["versus"]) for p in pairs} == {("bal", "baisl")}
     assert "--study=server/studies/pilot.toml" in (out / "command.txt").read_text()
 
 
