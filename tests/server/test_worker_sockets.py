@@ -64,26 +64,59 @@ def _connections_per_worker(supervisor: int, port: int) -> dict[int, int]:
     return counts
 
 
+CLOSED_AS_IDLE = (http.client.RemoteDisconnected, ConnectionResetError, BrokenPipeError)
+"""What a request on a keep-alive connection the server has just closed as idle raises."""
+
+
+def _health(connection: http.client.HTTPConnection) -> int:
+    response = connection.getresponse()
+    response.read()
+    return response.status
+
+
 def _ask_all(opened: list[http.client.HTTPConnection]) -> None:
+    """Ask every connection at once; one the server closed as idle is asked again on a new one.
+
+    A server may close an idle keep-alive connection at any moment (uvicorn after 5 s), and a
+    request sent as it does so is lost; clients retry such a request once on a new connection,
+    as this does. A refused connection is not retried: it raises from ``connect``.
+    """
+    lost = []
     for connection in opened:
-        connection.request("GET", "/api/health")  # reconnects one the server closed as idle
+        try:
+            connection.request("GET", "/api/health")
+        except CLOSED_AS_IDLE:
+            lost.append(connection)
     for connection in opened:
-        response = connection.getresponse()
-        response.read()
-        assert response.status == 200
+        if connection in lost:
+            continue
+        try:
+            assert _health(connection) == 200
+        except CLOSED_AS_IDLE:
+            lost.append(connection)
+    for connection in lost:
+        connection.close()
+        connection.request("GET", "/api/health")
+        assert _health(connection) == 200
 
 
 def _open_connections(port: int, count: int) -> list[http.client.HTTPConnection]:
     """``count`` keep-alive connections opened at once (as bots joining), all just answered.
 
     A worker that started late answers its share late, and the other may have closed its idle
-    ones by then (uvicorn's keep-alive timeout is 5 s), so all are asked a second time.
+    ones by then (uvicorn's keep-alive timeout is 5 s), so all are asked a second time. On any
+    failure every connection is closed before the error propagates.
     """
     opened = [http.client.HTTPConnection("127.0.0.1", port, timeout=30) for _ in range(count)]
-    for connection in opened:
-        connection.connect()
-    _ask_all(opened)
-    _ask_all(opened)
+    try:
+        for connection in opened:
+            connection.connect()
+        _ask_all(opened)
+        _ask_all(opened)
+    except BaseException:
+        for connection in opened:
+            connection.close()
+        raise
     return opened
 
 
