@@ -1,29 +1,26 @@
-"""Request dependencies (database, study, turns, rate limits, credentials) and units of work.
+"""Request dependencies: the database, the study, turns, rate limits and credentials.
 
-A handler does all its database work in one ``with`` block, inside the one worker thread that
-FastAPI runs it in, and the block commits before the handler returns: a client never sees
-success for data that is not stored. A dependency that opened the session instead would be
-entered, used and left in separate hops through FastAPI's pool of 40 threads, holding the
-transaction (on SQLite the write lock, on PostgreSQL a pooled connection) in between; under
-load the threads blocked on that lock leave its holder no thread to finish in.
+A handler does all its database work through one service function (its ``with`` blocks),
+inside the one worker thread that FastAPI runs it in, and the work commits before the handler
+returns: a client never sees success for data that is not stored. A dependency that opened the
+session instead would be entered, used and left in separate hops through FastAPI's pool of 40
+threads, holding the transaction (on SQLite the write lock, on PostgreSQL a pooled connection)
+in between; under load the threads blocked on that lock leave its holder no thread to finish in.
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from typing import Annotated, TypeVar
 
 import anyio
 import anyio.to_thread
 from fastapi import Depends, Header, Path, Request, Response
-from sqlalchemy.orm import Session
 
 from server.api.limits import RateLimits
 from server.db.engine import Database
 from server.definition.loader import LoadedStudy
-from server.services.context import ParticipantContext, load_participant
 from server.services.errors import UnauthorizedError
 from server.services.experimenter import check_token
 
@@ -132,17 +129,3 @@ Db = Annotated[Database, Depends(database)]
 Limits = Annotated[RateLimits, Depends(rate_limits)]
 Turns = Annotated[ParticipantTurns, Depends(participant_turns)]
 CurrentStudy = Annotated[LoadedStudy, Depends(current_study)]
-
-
-@contextmanager
-def writing(db: Database, token: str) -> Iterator[tuple[Session, ParticipantContext]]:
-    """A write transaction with the participant of ``token`` row-locked; 404 for an unknown token."""
-    with db.write() as session:
-        yield session, load_participant(session, token, for_update=True)
-
-
-@contextmanager
-def reading(db: Database, token: str) -> Iterator[tuple[Session, ParticipantContext]]:
-    """A read-only transaction with the participant of ``token``; 404 for an unknown token."""
-    with db.read() as session:
-        yield session, load_participant(session, token, for_update=False)

@@ -26,10 +26,11 @@ import fcntl
 import os
 import threading
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager, nullcontext
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Generic, TypeVar
 
 from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import URL, Connection, make_url
@@ -38,6 +39,7 @@ from sqlalchemy.orm import Session, sessionmaker
 from server.db.prepared import Compiler, Write, run_in_one_transaction
 
 _BEGIN_OPTION = "icpl_sqlite_begin"
+T = TypeVar("T")
 
 
 def _sqlite_file(url: str | URL) -> Path | None:
@@ -167,21 +169,36 @@ class WriteGate:
             self._fd = None
 
 
+@dataclass(frozen=True)
+class Decided(Generic[T]):
+    """An answer decided in a read-only transaction, and the writes that make it stored.
+
+    Attributes:
+        answer: what the request answers once ``writes`` are stored.
+        writes: each must change exactly one row while what the answer was decided from still
+            holds, and none otherwise (``Database.write_rows``).
+    """
+
+    answer: T
+    writes: Sequence[Write]
+
+
 class Database:
     """Sessions over one engine: ``write()`` and ``read()`` each own one transaction.
 
     On SQLite, writers pass a ``WriteGate`` first (``lock_timeout_s``: how long one may wait).
+    ``decide_then_write`` chooses how a request that mostly computes is stored on this database.
     """
 
     def __init__(self, engine: Engine, *, lock_timeout_s: float = 15.0) -> None:
         self.engine = engine
-        self.is_sqlite = engine.dialect.name == "sqlite"
-        reader = engine.execution_options(**{_BEGIN_OPTION: "DEFERRED"}) if self.is_sqlite else engine
+        sqlite = engine.dialect.name == "sqlite"
+        reader = engine.execution_options(**{_BEGIN_OPTION: "DEFERRED"}) if sqlite else engine
         self._writer = sessionmaker(engine, expire_on_commit=False)
         self._reader = sessionmaker(reader, expire_on_commit=False)
-        self._gate = WriteGate(_sqlite_file(engine.url), lock_timeout_s) if self.is_sqlite else None
+        self._gate = WriteGate(_sqlite_file(engine.url), lock_timeout_s) if sqlite else None
         self._wal = wal_file(engine.url)
-        self._compiler = Compiler(engine.dialect) if self.is_sqlite else None
+        self._compiler = Compiler(engine.dialect) if sqlite else None
         self._dbapi_error: type[Exception] = engine.dialect.loaded_dbapi.Error
 
     @contextmanager
@@ -196,8 +213,8 @@ class Database:
 
         ``False``, with nothing written, when one of them changes none (or more). The statements
         are compiled and their values converted before the write gate, and only the driver runs
-        inside it (``server.db.prepared``). Other databases need no such shortcut (there the step
-        route writes in one transaction), so they are refused with a ``ValueError``.
+        inside it (``server.db.prepared``). Other databases need no such shortcut
+        (``decide_then_write``), so they are refused with a ``ValueError``.
         """
         if self._compiler is None or self._gate is None:
             raise ValueError(f"write_rows is for SQLite, not {self.engine.dialect.name}")
@@ -211,6 +228,28 @@ class Database:
         if stored:
             sync_wal(self._wal)
         return stored
+
+    def decide_then_write(
+        self, decide: Callable[[Session], Decided[T] | None], write: Callable[[Session], T]
+    ) -> T:
+        """The answer of a request that ``write`` makes in one write transaction, or ``decide`` more cheaply.
+
+        ``decide`` only reads; its ``Decided.writes`` store what ``write`` would store from the
+        same data, and ``None`` leaves the request to ``write``. On SQLite, where every writer of
+        every worker passes one write gate, ``decide`` runs in a read-only snapshot, outside the
+        gate, and its writes in a short transaction of prepared statements (``write_rows``);
+        should the decision not be stored (``None``, or a write that no longer changes its row
+        because the data moved on), ``write`` runs instead. Elsewhere writers of different rows
+        do not wait for each other and the split would only add round trips to the database
+        server, so ``write`` runs alone.
+        """
+        if self._compiler is not None:
+            with self.read() as session:
+                decided = decide(session)
+            if decided is not None and self.write_rows(decided.writes):
+                return decided.answer
+        with self.write() as session:
+            return write(session)
 
     @contextmanager
     def read(self) -> Iterator[Session]:

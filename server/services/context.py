@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -12,6 +14,7 @@ from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 from sqlalchemy.orm import Session
 
 from server.db.base import utc_now
+from server.db.engine import Database
 from server.db.models import Participant, StudyVersion
 from server.db.prepared import Write
 from server.definition.loader import LoadedStudy, parse_study
@@ -120,3 +123,17 @@ def touch_write(participant_id: int, token: str) -> Write:
     for a write that follows a read-only transaction.
     """
     return Write(_TOUCH, {"participant": participant_id, "hash": token_hash(token), "now": utc_now()})
+
+
+@contextmanager
+def writing(db: Database, token: str) -> Iterator[tuple[Session, ParticipantContext]]:
+    """A write transaction with the participant of ``token`` row-locked; 404 for an unknown token."""
+    with db.write() as session:
+        yield session, load_participant(session, token, for_update=True)
+
+
+@contextmanager
+def reading(db: Database, token: str) -> Iterator[tuple[Session, ParticipantContext]]:
+    """A read-only transaction with the participant of ``token``; 404 for an unknown token."""
+    with db.read() as session:
+        yield session, load_participant(session, token, for_update=False)

@@ -3,11 +3,11 @@ and a time limit) and the flow functions that drive a participant through it in-
 
 from __future__ import annotations
 
-from server.api.deps import reading, writing
 from server.db.engine import Database
 from server.definition.loader import LoadedStudy
 from server.schemas import ComprehensionAnswerIn, JoinIn, QuestionnaireAnswerIn, SurveyAnswerIn
 from server.services import answers, flow, joining, screening, views
+from server.services.context import reading, writing
 from tests.server.helpers import SMALL_STUDY
 
 CODES = """[completion]

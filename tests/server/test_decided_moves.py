@@ -1,23 +1,23 @@
 """A step decided in a read-only transaction is stored only while the step is still open.
 
-On SQLite the route decides a move from a snapshot (``flow.decide_move``) and stores it in a later write
-transaction (``Database.write_rows`` of ``flow.continuing_writes``). Here two decisions race for
-one step, and a hand-over changes the token between deciding and storing: what is stored is what
-one sequential run would store. The statements prepared for the driver are checked against
-what SQLAlchemy itself sends.
+On SQLite a step is decided from a snapshot (``flow.decide_move``) and stored in a later write
+transaction (``Database.write_rows`` of ``flow.continuing_writes``), as
+``services.participants.submit_step`` does there. Here two decisions race for one step, and a
+hand-over changes the token between deciding and storing: what is stored is what one sequential
+run would store. The statements prepared for the driver are checked against what SQLAlchemy
+itself sends.
 """
 
 from pathlib import Path
 
 from sqlalchemy import event
 
-from server.api.deps import reading, writing
 from server.db.engine import Database
 from server.db.prepared import Compiler
 from server.definition.loader import load_study
 from server.schemas import JoinIn
 from server.services import flow, joining, steps
-from server.services.context import touch_write
+from server.services.context import reading, touch_write, writing
 from tests.server.helpers import database, migrated_url, write_study
 
 

@@ -11,13 +11,13 @@ from pathlib import Path
 import pytest
 from sqlalchemy import select
 
-from server.api.deps import writing
 from server.db.engine import Database
 from server.db.models import Participant, ParticipantEvent
 from server.definition.loader import LoadedStudy, load_study
 from server.export.bundle import ExportOptions, build_bundle
 from server.schemas import DeviceIn
 from server.services import flow, screening
+from server.services.context import writing
 from server.services.timing import timing
 from tests.server.helpers import database, write_study
 from tests.server.online import (

@@ -16,12 +16,12 @@ import httpx
 import pytest
 from sqlalchemy import select, update
 
-from server.api.deps import reading, writing
 from server.db.engine import Database
 from server.db.models import ComprehensionAttempt, DeviceReport, Participant
 from server.definition.loader import LoadedStudy, load_study
 from server.schemas import DeviceIn
 from server.services import flow, screening
+from server.services.context import reading, writing
 from server.services.errors import ConflictError, InvalidInputError
 from tests.server.helpers import LiveServer, database, live_server, write_study
 from tests.server.online import (

@@ -3,6 +3,8 @@
 They run as statements prepared before the write gate (``server/db/prepared.py``); the
 driver's errors must still reach the API as SQLAlchemy's (a 409 for a conflict, a 503 for a
 locked database), and a failed write must leave the connection fit for the next one.
+``Database.decide_then_write`` uses them on SQLite and one write transaction elsewhere, with
+the same result on both databases.
 """
 
 import sqlite3
@@ -15,7 +17,7 @@ from sqlalchemy.dialects.sqlite.pysqlite import SQLiteDialect_pysqlite
 from sqlalchemy.exc import IntegrityError, OperationalError
 
 from server.db.base import UtcDateTime, utc_now
-from server.db.engine import Database, create_db_engine
+from server.db.engine import Database, Decided, create_db_engine
 from server.db.prepared import Compiler, Write
 
 _METADATA = MetaData()
@@ -112,3 +114,59 @@ def test_a_database_other_than_sqlite_is_refused():
 def test_a_driver_with_named_parameters_is_refused():
     with pytest.raises(ValueError, match="positional parameter style, not named"):
         Compiler(SQLiteDialect_pysqlite(paramstyle="named"))
+
+
+@contextmanager
+def _counters_on(url: str):
+    database = Database(create_db_engine(url))
+    _METADATA.create_all(database.engine)
+    try:
+        with database.write() as session:
+            session.execute(_ADD, {"name": "a", "value": 0, "note": None, "at": _STAMP})
+        yield database
+    finally:
+        _METADATA.drop_all(database.engine)
+        database.dispose()
+
+
+def _increment(database: Database, where: str) -> tuple[str, list[str]]:
+    """Add one to counter ``a`` as decided from a snapshot (``decide``) or in a write transaction."""
+    ran = []
+
+    def decide(session) -> Decided[str]:
+        ran.append("decide")
+        value = session.execute(select(_COUNTERS.c.value).where(_COUNTERS.c.name == "a")).scalar_one()
+        guarded = _SET.where(_COUNTERS.c.value == bindparam("seen"))
+        return Decided("decided", [Write(guarded, {"where_name": where, "new": value + 1, "seen": value})])
+
+    def write(session) -> str:
+        ran.append("write")
+        session.execute(update(_COUNTERS).where(_COUNTERS.c.name == "a").values(value=_COUNTERS.c.value + 1))
+        return "written"
+
+    return database.decide_then_write(decide, write), ran
+
+
+def test_a_decision_is_stored_from_its_snapshot_on_sqlite_and_in_one_transaction_elsewhere(database_url):
+    with _counters_on(database_url) as database:
+        answer, ran = _increment(database, "a")
+        assert _values(database) == {"a": 1}
+    if database_url.startswith("sqlite"):
+        assert (answer, ran) == ("decided", ["decide"])
+    else:
+        assert (answer, ran) == ("written", ["write"])
+
+
+def test_a_decision_whose_write_changes_no_row_is_made_again_in_one_transaction(database_url):
+    with _counters_on(database_url) as database:
+        answer, ran = _increment(database, "nobody")
+        assert _values(database) == {"a": 1}
+    assert answer == "written"
+    assert ran == (["decide", "write"] if database_url.startswith("sqlite") else ["write"])
+
+
+def test_no_decision_leaves_the_request_to_its_write_transaction(database_url):
+    with _counters_on(database_url) as database:
+        answer = database.decide_then_write(lambda _session: None, lambda _session: "written")
+        assert _values(database) == {"a": 0}
+    assert answer == "written"
