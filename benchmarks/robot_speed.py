@@ -14,7 +14,12 @@ building the game; every ``decide`` call is timed on its own. One BLAS thread, a
 (``server.cli.SINGLE_THREADED_BLAS``), so a decision runs on one core. Writes
 ``benchmarks/results/robot_speed.md`` with the machine's load average before and after.
 
-Run: ``.venv/bin/python benchmarks/robot_speed.py [GAMES]``
+``--baseline TREE`` measures the same robots with the ``study`` package of another checkout
+(``TREE``, e.g. a ``git worktree`` of ``main``) beside this one: each measurement runs in a
+process of its own, the two checkouts alternating robot by robot, so both see the same minutes
+of the machine. It writes ``robot_speed_side_by_side.md`` (or ``--out``).
+
+Run: ``.venv/bin/python benchmarks/robot_speed.py [GAMES] [--baseline TREE] [--robots LIST] [--out FILE]``
 """
 
 # ruff: noqa: E402 (the BLAS threads are fixed before numpy is imported)
@@ -25,9 +30,12 @@ import os
 for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_variable, "1")  # before numpy loads, as server.cli does
 
+import argparse
 import dataclasses
+import json
 import pathlib
 import platform
+import subprocess
 import sys
 import time
 import tomllib
@@ -35,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+import study
 from study.domains.decluttering import PRESETS, declutter_game, sample_configuration
 from study.experiments import get_experiment, robot_parameters, settings_for, shared_parameters
 from study.interaction import interact
@@ -133,10 +142,116 @@ def measure(
     }
 
 
+CASES = (("simulation", (1, 1, 1), 6), ("user study", user_study_layout(), 3))
+
+
+def _commit(tree: pathlib.Path) -> str:
+    done = subprocess.run(
+        ["git", "-C", str(tree), "log", "-1", "--format=%h %s"], capture_output=True, text=True
+    )
+    return done.stdout.strip() or "not a git checkout"
+
+
+def _measured_in(
+    tree: pathlib.Path, robot: str, counts: tuple[int, ...], rounds: int, games: int
+) -> dict[str, float] | None:
+    """``measure`` in a process of its own importing ``study`` from ``tree`` (``None``: no such robot)."""
+    env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    command = [
+        sys.executable,
+        str(pathlib.Path(__file__).resolve()),
+        "--measure",
+        robot,
+        ",".join(map(str, counts)),
+    ]
+    command += [str(rounds), str(games)]
+    done = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+    answer = json.loads(done.stdout.splitlines()[-1])
+    if not pathlib.Path(answer["study"]).is_relative_to(tree):
+        raise RuntimeError(f"the measurement imported study from {answer['study']}, not from {tree}")
+    measured: dict[str, float] | None = answer["measured"]
+    return measured
+
+
+def _row(label: str, counts: tuple[int, ...], robot: str, rounds: int, m: dict[str, float]) -> str:
+    return (
+        f"| {label} {counts} | {robot} | {rounds} | {m['game_ms']:.1f} "
+        f"| {m['median_ms']:.2f} | {m['p99_ms']:.2f} | {m['max_ms']:.2f} "
+        f"| {m['cpu_median_ms']:.2f} | {m['cpu_p99_ms']:.2f} | {m['decisions']:.0f} |"
+    )
+
+
+def _uptime() -> str:
+    return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+
+
+def side_by_side(baseline: pathlib.Path, robots: list[str], games: int, out: pathlib.Path) -> None:
+    """Every robot measured with ``baseline``'s ``study`` and this checkout's, alternating."""
+    here = ROOT
+    lines = [
+        "# Robot speed side by side: another checkout's `study` (before) and this one's (after)",
+        "",
+        f"Measured by `benchmarks/robot_speed.py {games} --baseline {baseline} --robots {','.join(robots)}`"
+        f" on {platform.machine()}, Python {platform.python_version()}, {os.cpu_count()} cores, "
+        f"{time.strftime('%Y-%m-%d %H:%M')}.",
+        f"Before: `{baseline}` at {_commit(baseline)}.",
+        f"After: `{here}` at {_commit(here)}.",
+        "Each measurement is a process of its own (one BLAS thread), before and after alternating robot by",
+        "robot. The β = 1 optimistic human, `paper` preset; the first game of each robot is a warm-up. Wall",
+        "columns include waiting for a core while other work runs; CPU columns are the process's CPU time.",
+        f"`uptime` at the start: {_uptime()}",
+        "",
+        "| configuration | robot | rounds | ms per game before / after | decide median (ms) before / after "
+        "| decide p99 (ms) before / after | CPU median (ms) before / after | CPU p99 (ms) before / after "
+        "| decisions before / after |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for label, counts, rounds in CASES:
+        for robot in robots:
+            before = _measured_in(baseline, robot, counts, rounds, games)
+            after = _measured_in(here, robot, counts, rounds, games)
+            assert after is not None, f"{robot} is not a robot of this checkout"
+
+            def pair(
+                key: str, digits: int, b: dict[str, float] | None = before, a: dict[str, float] = after
+            ) -> str:
+                return f"{'not there' if b is None else f'{b[key]:.{digits}f}'} / {a[key]:.{digits}f}"
+
+            lines.append(
+                f"| {label} {counts} | {robot} | {rounds} | {pair('game_ms', 1)} | {pair('median_ms', 2)} "
+                f"| {pair('p99_ms', 2)} | {pair('cpu_median_ms', 2)} | {pair('cpu_p99_ms', 2)} "
+                f"| {pair('decisions', 0)} |"
+            )
+            print(lines[-1], flush=True)
+    lines += ["", f"`uptime` at the end: {_uptime()}"]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines) + "\n")
+    print(f"wrote {out}")
+
+
 def main() -> None:
-    games = int(sys.argv[1]) if len(sys.argv) > 1 else 30
+    parser = argparse.ArgumentParser()
+    parser.add_argument("games", nargs="?", type=int, default=30)
+    parser.add_argument("--baseline", type=pathlib.Path, help="another checkout to measure beside this one")
+    parser.add_argument("--robots", help="a comma-separated subset of the registry's robots")
+    parser.add_argument("--out", type=pathlib.Path)
+    parser.add_argument(
+        "--measure", nargs=4, metavar=("ROBOT", "COUNTS", "ROUNDS", "GAMES"), help=argparse.SUPPRESS
+    )
+    args = parser.parse_args()
+    if args.measure:
+        robot, counts, rounds, games = args.measure
+        layout = tuple(int(c) for c in counts.split(","))
+        measured = measure(robot, layout, int(rounds), int(games)) if robot in ROBOTS else None
+        print(json.dumps({"study": study.__file__, "measured": measured}))
+        return
+    robots = list(ROBOTS) if args.robots is None else args.robots.split(",")
+    if args.baseline is not None:
+        out = args.out or OUT.with_name("robot_speed_side_by_side.md")
+        side_by_side(args.baseline.resolve(), robots, args.games, out)
+        return
+    games = args.games
     start_load = os.getloadavg()[0]
-    cases = (("simulation", (1, 1, 1), 6), ("user study", user_study_layout(), 3))
     lines = [
         "# Robot speed: per-game time and per-decision latency",
         "",
@@ -154,35 +269,33 @@ def main() -> None:
         "| decide p99 (ms) | decide max (ms) | CPU median (ms) | CPU p99 (ms) | decisions |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for label, counts, rounds in cases:
-        for robot_name in ROBOTS:
-            m = measure(robot_name, counts, rounds, games)
+    for label, counts, rounds in CASES:
+        for robot_name in robots:
+            lines.append(_row(label, counts, robot_name, rounds, measure(robot_name, counts, rounds, games)))
+            print(lines[-1], flush=True)
+    if "bapl" in robots:
+        counts = user_study_layout()
+        lines += [
+            "",
+            f"BaPL's `lookahead` on the user-study layout {counts}, 3 rounds (the default is the deepest",
+            "whose p99 stays under half of the 20 ms budget):",
+            "",
+            "| lookahead | decide median (ms) | decide p99 (ms) | decide max (ms) "
+            "| CPU p99 (ms) | decisions |",
+            "|---|---|---|---|---|---|",
+        ]
+        for lookahead in (1, 2, 3, 4):
+            m = measure("bapl", counts, 3, games, lookahead=lookahead)
             lines.append(
-                f"| {label} {counts} | {robot_name} | {rounds} | {m['game_ms']:.1f} "
-                f"| {m['median_ms']:.2f} | {m['p99_ms']:.2f} | {m['max_ms']:.2f} "
-                f"| {m['cpu_median_ms']:.2f} | {m['cpu_p99_ms']:.2f} | {m['decisions']:.0f} |"
+                f"| {lookahead} | {m['median_ms']:.2f} | {m['p99_ms']:.2f} | {m['max_ms']:.2f} "
+                f"| {m['cpu_p99_ms']:.2f} | {m['decisions']:.0f} |"
             )
             print(lines[-1], flush=True)
-    counts = user_study_layout()
-    lines += [
-        "",
-        f"BaPL's `lookahead` on the user-study layout {counts}, 3 rounds (the default is the deepest",
-        "whose p99 stays under half of the 20 ms budget):",
-        "",
-        "| lookahead | decide median (ms) | decide p99 (ms) | decide max (ms) | CPU p99 (ms) | decisions |",
-        "|---|---|---|---|---|---|",
-    ]
-    for lookahead in (1, 2, 3, 4):
-        m = measure("bapl", counts, 3, games, lookahead=lookahead)
-        lines.append(
-            f"| {lookahead} | {m['median_ms']:.2f} | {m['p99_ms']:.2f} | {m['max_ms']:.2f} "
-            f"| {m['cpu_p99_ms']:.2f} | {m['decisions']:.0f} |"
-        )
-        print(lines[-1], flush=True)
     lines[2] = lines[2].replace("LOAD_AT_END", f"{os.getloadavg()[0]:.2f}")
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text("\n".join(lines) + "\n")
-    print(f"wrote {OUT}")
+    out = args.out or OUT
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines) + "\n")
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":

@@ -7,10 +7,13 @@ and named. The machine's load average is recorded beside each time, since other 
 same cores slows a run down. Writes ``benchmarks/results/simulate_grid.md``, or
 ``simulate_grid_<robots>.md`` for a ``--robots`` subset. With ``--cluster ADDRESS`` the whole grid
 runs on ``--workers`` processes and on that Dask cluster (``local:N`` or a scheduler's address),
-one after the other in the same minutes, into ``simulate_grid_cluster.md``.
+one after the other in the same minutes, into ``simulate_grid_cluster.md``. With ``--baseline TREE``
+the whole grid runs with the code of another checkout (``TREE``, e.g. a ``git worktree`` of
+``main``, imported through ``PYTHONPATH``) and with this one's, alternating ``--repeat`` times,
+into ``simulate_grid_side_by_side.md``.
 
 Run: ``python benchmarks/simulate_grid.py [--robots LIST] [--workers W] [--preset P] [--no-per-robot]
-[--cluster ADDRESS]``
+[--cluster ADDRESS] [--baseline TREE [--repeat N]]``
 """
 
 from __future__ import annotations
@@ -28,20 +31,71 @@ from study.robots.registry import ROBOTS
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results" / "simulate_grid.md"
 ICPL = ROOT / ".venv" / "bin" / "icpl"
+PYTHON = ROOT / ".venv" / "bin" / "python"
 
 
 def timed_run(
-    robots: tuple[str, ...], workers: int, preset: str, cluster: str | None = None
+    robots: tuple[str, ...],
+    workers: int,
+    preset: str,
+    cluster: str | None = None,
+    tree: pathlib.Path | None = None,
 ) -> tuple[float, float]:
-    """Seconds of wall time of one grid run and the 1-minute load average just before it."""
+    """Seconds of wall time of one grid run and the 1-minute load average just before it.
+
+    With ``tree`` the command imports ``study`` and ``server`` from that checkout.
+    """
+    env = dict(os.environ) if tree is None else {**os.environ, "PYTHONPATH": str(tree)}
+    if tree is not None:
+        check = "import server.cli, study; print(server.cli.__file__); print(study.__file__)"
+        found = subprocess.run([str(PYTHON), "-c", check], env=env, cwd=tree, capture_output=True, text=True)
+        if not all(pathlib.Path(f).is_relative_to(tree) for f in found.stdout.split()):
+            raise RuntimeError(f"PYTHONPATH={tree} does not import that checkout: {found.stdout}")
     load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as out:
         command = [str(ICPL), "simulate", "--experiment", "figures2-3", "--robots", ",".join(robots)]
         command += ["--preset", preset, "--workers", str(workers), "--out", out, "--quiet"]
         command += ["--cluster", cluster] if cluster else []
         started = time.perf_counter()
-        subprocess.run(command, check=True, capture_output=True)
+        subprocess.run(command, check=True, capture_output=True, env=env, cwd=tree or ROOT)
         return time.perf_counter() - started, load
+
+
+def _commit(tree: pathlib.Path) -> str:
+    done = subprocess.run(
+        ["git", "-C", str(tree), "log", "-1", "--format=%h %s"], capture_output=True, text=True
+    )
+    return done.stdout.strip() or "not a git checkout"
+
+
+def side_by_side(args: argparse.Namespace, robots: tuple[str, ...]) -> None:
+    """The whole grid with ``args.baseline``'s code and this checkout's, alternating ``args.repeat`` times."""
+    baseline = pathlib.Path(args.baseline).resolve()
+    out = OUT.with_name("simulate_grid_side_by_side.md")
+    lines = [
+        "# Full Figure 2 + Figure 3 grid side by side: another checkout's code (before), this one's (after)",
+        "",
+        f"`icpl simulate --experiment figures2-3 --robots {','.join(robots)} --preset {args.preset} "
+        f"--workers {args.workers}` on {os.cpu_count()} cores, {time.strftime('%Y-%m-%d %H:%M')},"
+        f" measured by `benchmarks/simulate_grid.py --baseline {baseline} --repeat {args.repeat}"
+        + (f" --robots {args.robots}" if args.robots else "")
+        + "`.",
+        f"Before: `{baseline}` at {_commit(baseline)} (imported through `PYTHONPATH`).",
+        f"After: `{ROOT}` at {_commit(ROOT)}.",
+        "",
+        "| run | code | wall time (s) | load average before |",
+        "|---|---|---|---|",
+    ]
+    for run in range(1, args.repeat + 1):
+        for label, tree in (("before", baseline), ("after", None)):
+            seconds, load = timed_run(robots, args.workers, args.preset, tree=tree)
+            lines.append(f"| {run} | {label} | {seconds:.1f} | {load:.2f} |")
+            print(lines[-1], flush=True)
+    uptime = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+    lines += ["", f"`uptime` at the end: {uptime}"]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines) + "\n")
+    print(f"wrote {out}")
 
 
 def main() -> None:
@@ -51,11 +105,16 @@ def main() -> None:
     parser.add_argument("--no-per-robot", action="store_true")
     parser.add_argument("--robots", help="a comma-separated subset of the experiment's robots")
     parser.add_argument("--cluster", help="also run the grid on this Dask cluster (local:N or an address)")
+    parser.add_argument("--baseline", help="another checkout whose code runs the grid beside this one's")
+    parser.add_argument("--repeat", type=int, default=1, help="with --baseline: runs of each, alternating")
     args = parser.parse_args()
     experiment = get_experiment("figures2-3")
     wanted = experiment.robots if args.robots is None else tuple(args.robots.split(","))
     robots = tuple(r for r in wanted if r in ROBOTS)
     missing = [r for r in wanted if r not in ROBOTS]
+    if args.baseline:
+        side_by_side(args, robots)
+        return
     out = OUT if args.robots is None else OUT.with_name(f"simulate_grid_{'_'.join(robots)}.md")
     out = out.with_name("simulate_grid_cluster.md") if args.cluster else out
     lines = [
