@@ -104,14 +104,16 @@ def soft_backward(game: ICPLGame, reward: FloatArray) -> SoftSolution:
     masked = np.where(game.available_joint, reward, -np.inf).reshape(S, joint)
     Q = np.empty((H, S, joint))
     V = np.zeros((H + 1, S))
-    policy = np.empty_like(Q)
+    weights = np.empty_like(Q)
+    totals = np.empty((H, S, 1))
     for t in range(H - 1, -1, -1):
-        Q[t] = masked + (T @ V[t + 1]).reshape(S, joint)
+        np.add(masked, (T @ V[t + 1]).reshape(S, joint), out=Q[t])
         best = Q[t].max(axis=1, keepdims=True)
-        weights = np.exp(Q[t] - best)
-        total = weights.sum(axis=1, keepdims=True)
-        V[t] = np.where(game.terminal, 0.0, (best + np.log(total))[:, 0])
-        policy[t] = weights / total
+        np.exp(Q[t] - best, out=weights[t])
+        weights[t].sum(axis=1, keepdims=True, out=totals[t])
+        np.add(best, np.log(totals[t]), out=V[t, :, None])
+        V[t, game.terminal] = 0.0
+    policy = weights / totals
     policy[:, game.terminal] = 0.0
     return SoftSolution(Q.reshape(H, *shape), V, policy.reshape(H, *shape))
 
