@@ -54,6 +54,7 @@ from study.game import ICPLGame
 from study.interaction import InteractionResult, fraction_of_baseline_gap, fraction_of_optimal, interact
 from study.pedagogy import DEFAULT_LOOKAHEAD, PragPedSolution, check_pedagogic_model
 from study.planning import optimal_return
+from study.robots.maxent import MaxEntFits
 from study.robots.registry import HUMANS, ROBOTS, make_human, make_robot
 
 INF = float("inf")
@@ -630,19 +631,23 @@ def _accepted(factory: Callable[..., Any], candidates: Mapping[str, Any]) -> dic
 
 
 def shared_parameters(game: ICPLGame, settings: Settings, robot_beta: float) -> dict[str, Any]:
-    """What the players of one configuration share at one robot ``β``: the pragmatic-pedagogic ``solution``.
+    """What the players of one configuration share at one robot ``β``: the ``solution`` and MaxEnt's ``fits``.
 
-    The Prag-Ped robot and the pedagogic human reason with the same solution (built for the
-    robots' ``β`` and the run's ``pedagogic_model``); it is a cache of solved nodes, so sharing it
-    across the games of a configuration only saves time. It is built only when a robot or human
-    takes it.
+    The Prag-Ped robot and the pedagogic human reason with the same pragmatic-pedagogic solution
+    (built for the robots' ``β`` and the run's ``pedagogic_model``); the MaxEnt robots of the
+    configuration's games share their fits (with the factory's defaults). Both are caches of pure
+    functions of the game, so sharing them across the games of a configuration only saves time.
+    Each is built only when a robot or human takes it.
     """
     takers = [ROBOTS[r] for r in settings.robots] + [HUMANS[h] for h in settings.humans]
-    if not any("solution" in inspect.signature(f).parameters for f in takers):
-        return {}
-    return {
-        "solution": PragPedSolution(game, robot_beta, settings.pragped_lookahead, settings.pedagogic_model)
-    }
+    taken = {name for f in takers for name in inspect.signature(f).parameters}
+    shared: dict[str, Any] = {}
+    if "solution" in taken:
+        lookahead, model = settings.pragped_lookahead, settings.pedagogic_model
+        shared["solution"] = PragPedSolution(game, robot_beta, lookahead, model)
+    if "fits" in taken:
+        shared["fits"] = MaxEntFits(game)
+    return shared
 
 
 def robot_parameters(

@@ -255,6 +255,58 @@ def check_parameters(iterations: int, l2: float) -> None:
 
 
 @dataclass(frozen=True, eq=False)
+class MaxEntFits:
+    """The weights fitted to sequences of observed rounds and the plans for them, memoised.
+
+    A fit is a function of the game, ``iterations``, ``l2`` and the rounds alone (``maximise``
+    starts from zero), so the MaxEnt learners of one game may share one ``MaxEntFits``: games of
+    a configuration that observe the same rounds then fit them once, and a server that replays
+    the same steps refits nothing.
+    """
+
+    game: ICPLGame
+    iterations: int = 100
+    l2: float = 0.1
+    _weights: dict[tuple[tuple[Step, ...], ...], FloatArray] = field(default_factory=dict, repr=False)
+    _plans: dict[bytes, tuple[FloatArray, FloatArray]] = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        check_parameters(self.iterations, self.l2)
+
+    @cached_property
+    def phi(self) -> FloatArray:
+        """``phi[s, a_r, a_h, f]``, the expected features of every joint action."""
+        return expected_features(self.game)
+
+    def reward(self, weights: FloatArray) -> FloatArray:
+        """The learned expected reward ``Σ_s' T f = phi · w`` as ``[s, a_r, a_h]``."""
+        return np.asarray(self.phi @ weights)
+
+    def weights(self, rounds: Sequence[Demonstration]) -> FloatArray:
+        """``fit_weights`` of ``rounds``, read-only."""
+        key = tuple(tuple(steps) for steps in rounds)
+        weights = self._weights.get(key)
+        if weights is None:
+            weights = fit_weights(self.game, rounds, iterations=self.iterations, l2=self.l2)
+            weights.setflags(write=False)
+            self._weights[key] = weights
+        return weights
+
+    def plan(self, weights: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The planner's ``Q[t, s, a_r, a_h]`` and the soft policy for the reward ``phi · w``."""
+        key = weights.tobytes()
+        plan = self._plans.get(key)
+        if plan is None:
+            reward = self.reward(weights)
+            plan = (
+                backward_induction(self.game, reward, gamma=self.game.gamma),
+                soft_backward(self.game, reward).policy,
+            )
+            self._plans[key] = plan
+        return plan
+
+
+@dataclass(frozen=True, eq=False)
 class MaxEntState:
     """The MaxEnt robot's state: where it is, what it saw, and the weights fitted to it.
 
@@ -300,23 +352,31 @@ class MaxEntLearner:
     l2: float = 0.1
     seed: int = 0
     name: str = "MaxEnt"
-    _fits: dict[tuple[tuple[Step, ...], ...], FloatArray] = field(default_factory=dict, repr=False)
-    _plans: dict[bytes, tuple[FloatArray, FloatArray]] = field(default_factory=dict, repr=False)
+    fits: MaxEntFits | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         check_parameters(self.iterations, self.l2)
         if self.seed < 0:
             raise ValueError(f"seed must be non-negative, got {self.seed}")
         expected_features(self.game)
+        if self.fits is None:
+            object.__setattr__(self, "fits", MaxEntFits(self.game, self.iterations, self.l2))
+        elif (self.fits.game, self.fits.iterations, self.fits.l2) != (self.game, self.iterations, self.l2):
+            raise ValueError("the given fits were made for another game, iterations or l2")
 
-    @cached_property
+    @property
+    def _memo(self) -> MaxEntFits:
+        assert self.fits is not None
+        return self.fits
+
+    @property
     def phi(self) -> FloatArray:
         """``phi[s, a_r, a_h, f]``, the expected features of every joint action."""
-        return expected_features(self.game)
+        return self._memo.phi
 
     def reward(self, weights: FloatArray) -> FloatArray:
         """The learned expected reward ``Σ_s' T f = phi · w`` as ``[s, a_r, a_h]``."""
-        return np.asarray(self.phi @ weights)
+        return self._memo.reward(weights)
 
     def initial_state(self) -> MaxEntState:
         """No rounds and ``w = 0``, before the first round."""
@@ -366,26 +426,11 @@ class MaxEntLearner:
 
     def _plan(self, weights: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The planner's ``Q[t, s, a_r, a_h]`` and the soft policy for ``weights``, memoised per weights."""
-        key = weights.tobytes()
-        plan = self._plans.get(key)
-        if plan is None:
-            reward = self.reward(weights)
-            plan = (
-                backward_induction(self.game, reward, gamma=self.game.gamma),
-                soft_backward(self.game, reward).policy,
-            )
-            self._plans[key] = plan
-        return plan
+        return self._memo.plan(weights)
 
     def _fit(self, rounds: Sequence[Demonstration]) -> FloatArray:
         """Fit ``w`` to ``rounds``, memoised: a server that replays the same steps refits nothing."""
-        key = tuple(tuple(steps) for steps in rounds)
-        weights = self._fits.get(key)
-        if weights is None:
-            weights = fit_weights(self.game, rounds, iterations=self.iterations, l2=self.l2)
-            weights.setflags(write=False)
-            self._fits[key] = weights
-        return weights
+        return self._memo.weights(rounds)
 
     def _ended(self, steps: Demonstration) -> bool:
         return len(steps) >= self.game.horizon or bool(self.game.terminal[steps[-1].next_state])
@@ -415,6 +460,7 @@ def maxent(
     iterations: int = 100,
     l2: float = 0.1,
     seed: int = 0,
+    fits: MaxEntFits | None = None,
 ) -> MaxEntLearner:
-    """The MaxEnt IRL baseline robot; see ``MaxEntLearner`` for the parameters and their defaults."""
-    return MaxEntLearner(game, iterations, l2, seed, "MaxEnt")
+    """The MaxEnt IRL baseline robot; pass the ``fits`` of another MaxEnt robot of the game to share them."""
+    return MaxEntLearner(game, iterations, l2, seed, "MaxEnt", fits)

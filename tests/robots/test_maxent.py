@@ -22,6 +22,7 @@ from study.robots.base import RoundClock, Step
 from study.robots.bayesian import bal
 from study.robots.maxent import (
     DemonstrationStatistics,
+    MaxEntFits,
     demonstration_statistics,
     expected_features,
     fit_weights,
@@ -380,15 +381,42 @@ def test_replaying_on_the_same_robot_reuses_its_fits():
     game = small_game()
     robot = maxent(game, seed=3, iterations=30)
     final, played = play(robot, game, random_human(game), rounds=3, seed=3)
-    fits = dict(robot._fits)
+    fits = dict(robot.fits._weights)
     state = robot.initial_state()
     for steps in played:
         state = robot.start_round(state)
         for step, _, _ in steps:
             state = robot.observe(state, step)
-    assert robot._fits.keys() == fits.keys()
-    assert all(robot._fits[k] is fits[k] for k in fits)
+    assert robot.fits._weights.keys() == fits.keys()
+    assert all(robot.fits._weights[k] is fits[k] for k in fits)
     assert np.array_equal(state.weights, final.weights)
+
+
+def test_robots_sharing_their_fits_play_as_robots_with_their_own():
+    """Fits are a function of the rounds alone: sharing them across robots and games changes nothing."""
+    game = small_game()
+    shared = MaxEntFits(game, iterations=30)
+    for seed in range(3):
+        alone, played_alone = play(
+            maxent(game, seed=seed, iterations=30), game, random_human(game), rounds=3, seed=seed
+        )
+        together = maxent(game, seed=seed, iterations=30, fits=shared)
+        final, played = play(together, game, random_human(game), rounds=3, seed=seed)
+        assert [[(s, d.action) for s, d, _ in steps] for steps in played] == [
+            [(s, d.action) for s, d, _ in steps] for steps in played_alone
+        ]
+        assert np.array_equal(final.weights, alone.weights)
+    assert len(shared._weights) > 3
+
+
+def test_fits_of_another_game_or_setting_are_refused():
+    game = small_game()
+    with pytest.raises(ValueError, match="another game, iterations or l2"):
+        maxent(game, iterations=30, fits=MaxEntFits(game, iterations=31))
+    with pytest.raises(ValueError, match="another game, iterations or l2"):
+        maxent(game, fits=MaxEntFits(small_game()))
+    with pytest.raises(ValueError, match="l2"):
+        MaxEntFits(game, l2=-1.0)
 
 
 def test_the_robot_never_reads_the_reward_decomposition():
