@@ -10,20 +10,23 @@ TIE_TOLERANCE = 1e-9
 """Values closer than this to the best one count as tied."""
 
 
-def boltzmann(values: FloatArray, available: np.ndarray, beta: float) -> FloatArray:
-    """``π(a) ∝ exp(β · values[a])`` over ``available`` actions along the last axis.
+def boltzmann(values: FloatArray, available: np.ndarray, beta: float, *, axis: int = -1) -> FloatArray:
+    """``π(a) ∝ exp(β · values[a])`` over ``available`` actions along ``axis`` (the last by default).
 
     ``β = inf`` is the rational limit: uniform over the actions within ``TIE_TOLERANCE`` of the
     best available value (the tie rule every rational agent here uses). Unavailable actions get
-    probability zero; at least one action must be available along the last axis.
+    probability zero, and their values are never read; at least one action must be available
+    along ``axis``.
     """
-    masked = np.where(available, values, -np.inf)
-    best = masked.max(axis=-1, keepdims=True)
+    shape = np.broadcast_shapes(np.shape(values), np.shape(available))
+    values = np.broadcast_to(values, shape)
+    available = np.broadcast_to(available, shape)
+    best = np.max(values, axis=axis, keepdims=True, where=available, initial=-np.inf)
     if np.isinf(beta):
-        weights = (masked >= best - TIE_TOLERANCE).astype(float)
+        weights = (available & (values >= best - TIE_TOLERANCE)).astype(float)
     else:
-        weights = np.exp(beta * (masked - best))
-    return np.asarray(weights / weights.sum(axis=-1, keepdims=True))
+        weights = np.exp(beta * (values - best), out=np.zeros(shape), where=available)
+    return np.asarray(weights / weights.sum(axis=axis, keepdims=True))
 
 
 def tied_best(scores: FloatArray) -> np.ndarray:
