@@ -19,8 +19,8 @@ def boltzmann(values: FloatArray, available: np.ndarray, beta: float, *, axis: i
     along ``axis``.
     """
     shape = np.broadcast_shapes(np.shape(values), np.shape(available))
-    values = np.broadcast_to(values, shape)
-    available = np.broadcast_to(available, shape)
+    if np.shape(values) != shape:
+        values = np.broadcast_to(values, shape)
     best = np.max(values, axis=axis, keepdims=True, where=available, initial=-np.inf)
     if np.isinf(beta):
         weights = (available & (values >= best - TIE_TOLERANCE)).astype(float)
