@@ -1,8 +1,9 @@
 """Speed-ups change no decision: games replayed against outputs recorded from the code before them.
 
 ``recorded_decisions.json`` holds whole games (decluttering, both presets, a few layouts and
-seeds) of Prag-Ped, MaxEnt, BaL and BaISL with the optimistic and pedagogic humans, as the code
-played them when the file was recorded: every joint step, the robot's action, scores, belief and
+seeds) of Prag-Ped, MaxEnt, BaL and BaISL with the optimistic and pedagogic humans, under both
+readings of Prag-Ped's human model and at robot β 1 and 5, as the code played them when the file
+was recorded: every joint step, the robot's action, scores, belief and
 predicted human policy, the information gain and α where the robot has them, and the human's
 policy at every step. Steps and actions must match exactly; the numbers to ``RTOL``/``ATOL``, so
 that a re-ordered sum may differ in its last bits but no reading of an equation may change.
@@ -48,16 +49,27 @@ CASES: tuple[tuple[str, tuple[int, ...], int, int], ...] = (
 )
 """``(preset, layout, rounds, seed)``: the seed draws the configuration and the game's randomness."""
 
-PAIRINGS: tuple[tuple[str, str, float], ...] = (
-    ("bal", "optimistic", 1.0),
-    ("baisl", "optimistic", 1.0),
-    ("maxent", "optimistic", 1.0),
-    ("pragped", "optimistic", 1.0),
-    ("pragped", "pedagogic", 1.0),
-    ("pragped", "pedagogic", INF),
-    ("bal", "pedagogic", 1.0),
+PAIRINGS: tuple[tuple[str, str, float, float, str], ...] = (
+    ("bal", "optimistic", 1.0, 1.0, "conditioned"),
+    ("baisl", "optimistic", 1.0, 1.0, "conditioned"),
+    ("maxent", "optimistic", 1.0, 1.0, "conditioned"),
+    ("pragped", "optimistic", 1.0, 1.0, "conditioned"),
+    ("pragped", "pedagogic", 1.0, 1.0, "conditioned"),
+    ("pragped", "pedagogic", INF, 1.0, "conditioned"),
+    ("bal", "pedagogic", 1.0, 1.0, "conditioned"),
 )
-"""``(robot, human, human β)``."""
+"""``(robot, human, human β, robot β, pedagogic_model)``, played in every case; the robot β is also
+the pedagogic human's model β."""
+
+OTHER_READINGS: tuple[tuple[str, str, float, float, str], ...] = (
+    ("pragped", "optimistic", 1.0, 1.0, "marginal"),
+    ("pragped", "pedagogic", 1.0, 1.0, "marginal"),
+    ("pragped", "pedagogic", INF, 1.0, "marginal"),
+    ("baisl", "pedagogic", 1.0, 5.0, "marginal"),
+    ("pragped", "pedagogic", 1.0, 5.0, "conditioned"),
+    ("maxent", "pedagogic", 1.0, 5.0, "conditioned"),
+)
+"""The marginal reading of Prag-Ped (its robot and its human) and robot β 5, played in two cases."""
 
 
 def _vector(values: Any) -> list[float | None] | None:
@@ -70,8 +82,18 @@ def _vector(values: Any) -> list[float | None] | None:
     ]
 
 
-def _key(preset: str, layout: tuple[int, ...], seed: int, robot: str, human: str, beta: float) -> str:
-    return f"{preset} {','.join(map(str, layout))} seed {seed}: {robot} with {human} human, beta {beta:g}"
+def _key(
+    preset: str,
+    layout: tuple[int, ...],
+    seed: int,
+    robot: str,
+    human: str,
+    beta: float,
+    robot_beta: float,
+    model: str,
+) -> str:
+    where = f"{preset} {','.join(map(str, layout))} seed {seed}"
+    return f"{where}: {robot} (beta {robot_beta:g}) with {human} human (beta {beta:g}), {model}"
 
 
 @dataclass
@@ -107,6 +129,8 @@ def play(
     robot_name: str,
     human_name: str,
     beta: float,
+    robot_beta: float,
+    model: str,
 ) -> list[dict[str, Any]]:
     """One game built as the simulations build it (``study.experiments``), every step written down."""
     preset = PRESETS[preset_name]
@@ -119,16 +143,13 @@ def play(
         robots=(robot_name,),
         humans=(human_name,),
         counts=layout,
+        robot_betas=(robot_beta,),
+        pedagogic_model=model,
     )
-    shared = shared_parameters(game, settings)
-    robot = make_robot(
-        robot_name,
-        game,
-        seed=seed,
-        interaction_rounds=rounds,
-        **robot_parameters(robot_name, settings, 0.9, shared),
-    )
-    parameters = human_parameters(human_name, settings, shared)
+    shared = shared_parameters(game, settings, robot_beta)
+    parameters = robot_parameters(robot_name, settings, 0.9, robot_beta, shared)
+    robot = make_robot(robot_name, game, seed=seed, interaction_rounds=rounds, **parameters)
+    parameters = human_parameters(human_name, settings, robot_beta, shared)
     human = RecordingHuman(
         make_human(human_name, game, theta, beta=beta, may_noop=preset.humans_may_noop, **parameters)
     )
@@ -156,20 +177,28 @@ def play(
     ]
 
 
-GAMES = [(case, pairing) for case in CASES for pairing in PAIRINGS]
+GAMES = [(case, pairing) for case in CASES for pairing in PAIRINGS] + [
+    (case, pairing) for case in CASES[1::2] for pairing in OTHER_READINGS
+]
 
 
 def record() -> dict[str, Any]:
-    """Every game of ``CASES`` x ``PAIRINGS`` as played now."""
-    return {
+    """Every game of ``GAMES`` as played now, each stored as one list per field."""
+    games = {
         _key(preset, layout, seed, *pairing): play(preset, layout, rounds, seed, *pairing)
         for (preset, layout, rounds, seed), pairing in GAMES
     }
+    return {key: {name: [step[name] for step in steps] for name in steps[0]} for key, steps in games.items()}
 
 
 @pytest.fixture(scope="module")
 def recorded() -> dict[str, Any]:
-    return dict(json.loads(FIXTURE.read_text()))
+    """The recorded games, one dictionary per step again."""
+    games = json.loads(FIXTURE.read_text())
+    return {
+        key: [dict(zip(game, values, strict=True)) for values in zip(*game.values(), strict=True)]
+        for key, game in games.items()
+    }
 
 
 def _same(now: Any, then: Any) -> bool:
@@ -205,9 +234,10 @@ def test_game_is_played_as_recorded(recorded, case, pairing):
 
 
 def test_the_recording_covers_every_step_kind(recorded):
-    """The games exercise ties, beliefs moving away from uniform and both human models."""
+    """The games exercise both readings, information gain, confident beliefs and unavailable actions."""
     steps = [step for game in recorded.values() for step in game]
     assert len(recorded) == len(GAMES)
+    assert {game[4] for _, game in GAMES} == {"conditioned", "marginal"}
     assert any(step["information_gain"] is not None for step in steps)
     assert any(max(step["belief"] or [0]) > 0.9 for step in steps)
     assert any(None in step["scores"] for step in steps)
