@@ -37,11 +37,20 @@ Readings of the open points (see ``docs/science.md``):
   the belief stops changing (``b' = b``), and the rest of the round is solved by the same backup,
   vectorised over states. ``lookahead=None`` is exact; ``benchmarks/pragped_lookahead.py`` measures
   what a finite lookahead changes.
+
+How it is computed. The recursion's arrays are laid out ``[θ, a_h, a_r, s, n]``, ``n`` indexing
+nodes (or steps), so that every sum and maximum over actions and hypotheses runs over whole rows.
+The backup splits in two: the human's response ``Σ_{a_h} π_h Q`` to a continuation ``V(s', ·)``
+does not depend on the robot's belief (the belief reaches it only through ``V``), while the robot's
+best response and the node's value do. Beliefs whose rest of the round has the same values, and the
+nodes of later steps that meet them again, share one human response (``_human_responses``), so
+most steps of a batched backward pass are only the robot's half.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -78,49 +87,55 @@ class PedagogicNode:
 
 
 def robot_marginal(Q: FloatArray, available_robot: np.ndarray) -> FloatArray:
-    """``mean_{a_r} Q[..., s, a_r, a_h]`` over the robot actions available in ``s``, keeping the ``a_r`` axis.
+    """``mean_{a_r} Q[θ, a_h, a_r, s, n]`` over the robot actions available in ``s``, keeping ``a_r``.
 
-    ``available_robot[s, a_r]`` broadcasts against the last three axes ``[s, a_r, a_h]`` of ``Q``.
+    ``available_robot[a_r, s]`` says which robot actions are available in each state.
     """
-    mask = available_robot[:, :, None]
-    total = np.where(mask, Q, 0.0).sum(axis=-2, keepdims=True)
-    return np.asarray(total / mask.sum(axis=-2, keepdims=True))
+    mask = available_robot[None, None, :, :, None]
+    total = np.where(mask, Q, 0.0).sum(axis=2, keepdims=True)
+    return np.asarray(total / mask.sum(axis=2, keepdims=True))
 
 
 def human_policy(
     Q: FloatArray, available_robot: np.ndarray, available_human: np.ndarray, beta: float, model: str
 ) -> FloatArray:
-    """The human model ``π_h[..., s, a_r, a_h]`` of a ``pedagogic_model`` reading of ``Q[..., s, a_r, a_h]``.
+    """The human model ``π_h[θ, a_h, a_r, s, n]`` of a ``pedagogic_model`` reading of ``Q`` (same axes).
 
     ``"conditioned"``: ``∝ exp(β Q(s, a_r, a_h))`` for each robot action. ``"marginal"``:
-    ``∝ exp(β mean_{a_r} Q(s, a_r, a_h))``, the same for every robot action.
+    ``∝ exp(β mean_{a_r} Q(s, a_r, a_h))``, the same for every robot action. ``available_*[a, s]``.
     """
     values = Q if model == "conditioned" else robot_marginal(Q, available_robot)
-    return np.asarray(np.broadcast_to(boltzmann(values, available_human[:, None, :], beta), Q.shape))
+    policy = boltzmann(values, available_human[None, :, None, :, None], beta, axis=1)
+    return np.asarray(np.broadcast_to(policy, Q.shape))
 
 
-def _backup(
-    Q: FloatArray,
-    belief: FloatArray,
-    available_robot: np.ndarray,
-    available_human: np.ndarray,
-    beta: float,
-    model: str,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The pedagogic policy, the robot's scores and the value from ``Q[b, θ, s, a_r, a_h]``.
+def _human_response(
+    Q: FloatArray, available_robot: np.ndarray, available_human: np.ndarray, beta: float, model: str
+) -> tuple[FloatArray, FloatArray]:
+    """The pedagogic policy and what it expects, ``Σ_{a_h} π_h Q``, from ``Q[θ, a_h, a_r, s, n]``.
 
-    ``b`` indexes beliefs (``belief[b, θ]``) and ``s`` states (``available_*[s, a]``), so one call
-    backs up many nodes. The robot's best response is uniform over tied best actions, so the value
-    is a deterministic function of the node. Returns ``policy[b, θ, s, a_r, a_h]``,
-    ``scores[b, s, a_r]`` and ``value[b, θ, s]``.
+    Returns ``policy[θ, a_h, a_r, s, n]`` (``human_policy``) and ``expected[θ, a_r, s, n]``; the
+    robot's belief enters only through ``Q``.
     """
     policy = human_policy(Q, available_robot, available_human, beta, model)
-    expected = (policy * Q).sum(axis=-1)
-    scores = np.where(available_robot, np.einsum("bq,bqsa->bsa", belief, expected), -np.inf)
-    best = scores >= scores.max(axis=-1, keepdims=True) - TIE_TOLERANCE
-    weights = best / best.sum(axis=-1, keepdims=True)
-    value = (weights[:, None] * expected).sum(axis=-1)
-    return policy, scores, value
+    return policy, (policy * Q).sum(axis=1)
+
+
+def _robot_response(
+    expected: FloatArray, belief: FloatArray, available_robot: np.ndarray
+) -> tuple[FloatArray, FloatArray]:
+    """The robot's scores ``Σ_θ b(θ) Σ_{a_h} π_h Q`` and the value of its best response ``π_r*``.
+
+    ``expected[θ, a_r, s, n]`` comes from ``_human_response``, ``belief[θ, n]`` is each node's
+    belief and ``available_robot[a_r, s]`` the robot's actions. The best response is uniform over
+    tied best actions, so the value is a deterministic function of the node. Returns
+    ``scores[a_r, s, n]`` (``-inf`` where unavailable) and ``value[θ, s, n]``.
+    """
+    blocked = np.where(available_robot, 0.0, -np.inf)[:, :, None]
+    scores = np.einsum("qn,qasn->asn", belief, expected) + blocked
+    best = scores >= scores.max(axis=0) - TIE_TOLERANCE
+    weights = best / best.sum(axis=0)
+    return scores, np.einsum("asn,qasn->qsn", weights, expected)
 
 
 def check_pedagogic_model(model: str) -> None:
@@ -143,7 +158,11 @@ def literal_likelihood(game: ICPLGame, beta: float, model: str) -> FloatArray:
         ]
     )
     Q = np.where(np.isfinite(Q), Q, 0.0)  # unavailable joint actions: never taken, any finite value
-    return human_policy(Q, game.available_robot, game.available_human, beta, model)
+    # [θ, t, s, a_r, a_h] <-> [θ, a_h, a_r, s, t], the recursion's layout with the steps as its nodes.
+    policy = human_policy(
+        Q.transpose(0, 4, 3, 2, 1), game.available_robot.T, game.available_human.T, beta, model
+    )
+    return np.ascontiguousarray(policy.transpose(0, 4, 3, 2, 1))
 
 
 def belief_key(belief: FloatArray) -> bytes:
@@ -169,21 +188,20 @@ class PragPedSolution:
     lookahead: int | None = None
     pedagogic_model: str = "conditioned"
     _nodes: dict[tuple[int, int, bytes, int], PedagogicNode] = field(default_factory=dict, repr=False)
-    _frozen: dict[bytes, FloatArray] = field(default_factory=dict, repr=False)
-    _literal: list[FloatArray] = field(default_factory=list, repr=False)
+    _frozen: dict[tuple[int, bytes], FloatArray] = field(default_factory=dict, repr=False)
+    _responses: dict[bytes, FloatArray] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         check_beta(self.beta, allow_infinite=False)
         if self.lookahead is not None and self.lookahead < 0:
             raise ValueError(f"lookahead must be None or non-negative, got {self.lookahead}")
         check_pedagogic_model(self.pedagogic_model)
+        _ = self.literal_likelihood  # a function of the game alone: computed once here, not in a decision
 
-    @property
+    @cached_property
     def literal_likelihood(self) -> FloatArray:
         """``L(a_h | s, a_r, θ)`` at step ``t`` as ``[θ, t, s, a_r, a_h]`` (``literal_likelihood``)."""
-        if not self._literal:
-            self._literal.append(literal_likelihood(self.game, self.beta, self.pedagogic_model))
-        return self._literal[0]
+        return literal_likelihood(self.game, self.beta, self.pedagogic_model)
 
     def node(self, t: int, s: int, belief: FloatArray) -> PedagogicNode:
         """The solution at step ``t`` of a round, state ``s`` and robot belief ``b``."""
@@ -209,58 +227,81 @@ class PragPedSolution:
                 literal = self.literal_likelihood[:, t, s]
                 children = [belief * literal[:, a_r, a_h] for a_r, a_h in joint]
                 children = [child / child.sum() for child in children]
-            if depth <= 1:
-                self._solve_frozen(children)
-            for (a_r, a_h), child_belief in zip(joint, children, strict=True):
-                for s_next in np.flatnonzero(game.T[s, a_r, a_h]):
-                    value = self._value(t + 1, int(s_next), child_belief, depth - 1)
+            frozen = self._solve_frozen(children, t + 1) if depth <= 1 else None
+            for i, ((a_r, a_h), child_belief) in enumerate(zip(joint, children, strict=True)):
+                for s_next in np.flatnonzero(game.T[s, a_r, a_h] * ~game.terminal):  # terminal: no value
+                    if frozen is None:
+                        value = self._node(t + 1, int(s_next), child_belief, depth - 1).value
+                    else:
+                        value = frozen[i][t + 1, :, s_next]
                     continuation[:, a_r, a_h] += game.T[s, a_r, a_h, s_next] * value
         Q = game.expected_composite_reward[:, s] + game.gamma * continuation
-        policy, scores, value = _backup(
-            Q[None, :, None],
-            belief[None],
-            game.available_robot[s][None],
-            game.available_human[s][None],
+        available_robot, available_human = game.available_robot[s][:, None], game.available_human[s][:, None]
+        policy, expected = _human_response(
+            Q.transpose(0, 2, 1)[..., None, None],
+            available_robot,
+            available_human,
             self.beta,
             self.pedagogic_model,
         )
-        node = PedagogicNode(Q=Q, policy=policy[0, :, 0], robot_scores=scores[0, 0], value=value[0, :, 0])
+        scores, value = _robot_response(expected, belief[:, None], available_robot)
+        node = PedagogicNode(
+            Q=Q,
+            policy=policy[..., 0, 0].transpose(0, 2, 1),
+            robot_scores=scores[:, 0, 0],
+            value=value[:, 0, 0],
+        )
         self._nodes[key] = node
         return node
 
-    def _value(self, t: int, s: int, belief: FloatArray, depth: int) -> FloatArray:
-        if self.game.terminal[s]:
-            return np.zeros(self.game.n_hypotheses)
-        if depth <= 0:
-            return self._frozen_values(belief)[t, :, s]
-        return self._node(t, s, belief, depth).value
+    def _solve_frozen(self, beliefs: list[FloatArray], first: int) -> list[FloatArray]:
+        """``V[t, θ, s]`` for ``t ≥ first`` with each belief held fixed for the rest of the round.
 
-    def _frozen_values(self, belief: FloatArray) -> FloatArray:
-        """``V[t, θ, s]`` of the recursion with the belief held at ``b`` for the rest of the round."""
-        self._solve_frozen([belief])
-        return self._frozen[belief_key(belief)]
+        Every belief not solved before from ``first`` is solved in one batched backward pass.
+        """
+        keys = [(first, belief_key(b)) for b in beliefs]
+        missing = {key: b for key, b in zip(keys, beliefs, strict=True) if key not in self._frozen}
+        if missing:
+            game = self.game
+            batch = np.stack(list(missing.values()), axis=1)
+            V = np.zeros((game.horizon + 1, game.n_hypotheses, game.n_states, len(missing)))
+            for t in range(game.horizon - 1, first - 1, -1):
+                _, V[t] = _robot_response(self._human_responses(V[t + 1]), batch, game.available_robot.T)
+                V[t][:, game.terminal] = 0.0
+            for i, key in enumerate(missing):
+                self._frozen[key] = V[..., i]
+        return [self._frozen[key] for key in keys]
 
-    def _solve_frozen(self, beliefs: list[FloatArray]) -> None:
-        """Solve the frozen-belief recursion for every new belief in one batched backward pass."""
-        missing = {belief_key(b): b for b in beliefs}
-        missing = {key: b for key, b in missing.items() if key not in self._frozen}
-        if not missing:
-            return
+    def _human_responses(self, continuations: FloatArray) -> FloatArray:
+        """``Σ_{a_h} π_h Q`` as ``[θ, a_r, s, n]`` for every continuation ``V[θ, s', n]``, memoised.
+
+        ``Q = E_T[C] + γ Σ_s' T V`` and the human's response to it depend on the continuation
+        alone, not on the step or the robot's belief, so the beliefs, steps and nodes that meet one
+        continuation (most of them, near the end of a round) share its response.
+        """
         game = self.game
-        batch = np.stack(list(missing.values()))
-        V = np.zeros((game.horizon + 1, len(batch), game.n_hypotheses, game.n_states))
-        S, A_r, A_h = game.n_states, game.n_robot_actions, game.n_human_actions
-        T = game.T.reshape(S * A_r * A_h, S)
-        for t in range(game.horizon - 1, -1, -1):
-            # Σ_s' T[s, a_r, a_h, s'] V[b, θ, s'] as one matrix product, laid out [b, θ, s, a_r, a_h].
-            continuation = (T @ V[t + 1].reshape(-1, S).T).reshape(S, A_r, A_h, len(batch), -1)
-            Q = game.expected_composite_reward[None] + game.gamma * continuation.transpose(3, 4, 0, 1, 2)
-            _, _, V[t] = _backup(
-                Q, batch, game.available_robot, game.available_human, self.beta, self.pedagogic_model
+        keys = [column.tobytes() for column in continuations.transpose(2, 0, 1)]
+        new = {key: i for i, key in enumerate(keys) if key not in self._responses}
+        if new:
+            reward, transition = self._layout
+            Q = (transition @ continuations[..., list(new.values())]).reshape(
+                game.n_hypotheses, game.n_human_actions, game.n_robot_actions, game.n_states, len(new)
             )
-            V[t][..., game.terminal] = 0.0
-        for i, key in enumerate(missing):
-            self._frozen[key] = V[:, i]
+            Q *= game.gamma
+            Q += reward
+            available = game.available_robot.T, game.available_human.T
+            _, expected = _human_response(Q, *available, self.beta, self.pedagogic_model)
+            for j, key in enumerate(new):
+                self._responses[key] = expected[..., j].copy()
+        return np.stack([self._responses[key] for key in keys], axis=-1)
+
+    @cached_property
+    def _layout(self) -> tuple[FloatArray, FloatArray]:
+        """``E_T[C]`` as ``[θ, a_h, a_r, s, 1]`` and ``T`` with rows ``(a_h, a_r, s)``."""
+        game = self.game
+        reward = game.expected_composite_reward.transpose(0, 3, 2, 1)[..., None]
+        transition = game.T.transpose(2, 1, 0, 3).reshape(-1, game.n_states)
+        return np.ascontiguousarray(reward), np.ascontiguousarray(transition)
 
     def update_log_belief(
         self, log_belief: FloatArray, t: int, step_state: int, a_r: int, a_h: int
