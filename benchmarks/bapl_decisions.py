@@ -132,8 +132,8 @@ def measure(
             make_robot("baisl", game, seed=i, info_gain_weight=settings.info_gain_weight, **common),
             rows,
         )
-        shared = shared_parameters(game, dataclasses.replace(settings, humans=(human_name,)))
-        extra = human_parameters(human_name, settings, shared)
+        shared = shared_parameters(game, dataclasses.replace(settings, humans=(human_name,)), beta)
+        extra = human_parameters(human_name, settings, beta, shared)
         human = make_human(human_name, game, theta, may_noop=settings.humans_may_noop, **extra)
         frozen = make_robot("bapl", game, seed=i, interaction_rounds=rounds, plan_learning=False, **common)
         for key, robot in (("bapl", watched), ("frozen", frozen), ("bal", watched.bal)):

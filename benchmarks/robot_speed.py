@@ -113,8 +113,8 @@ def measure(
         these: list[float] = []
         these_cpu: list[float] = []
         started = time.perf_counter()
-        shared = shared_parameters(game, settings)
-        parameters = {**robot_parameters(robot_name, settings, 0.9, shared), **extra}
+        shared = shared_parameters(game, settings, preset.robot_beta)
+        parameters = {**robot_parameters(robot_name, settings, 0.9, preset.robot_beta, shared), **extra}
         robot = make_robot(robot_name, game, seed=i, interaction_rounds=rounds, **parameters)
         interact(
             game,
