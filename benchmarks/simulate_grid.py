@@ -10,7 +10,8 @@ runs on ``--workers`` processes and on that Dask cluster (``local:N`` or a sched
 one after the other in the same minutes, into ``simulate_grid_cluster.md``. With ``--baseline TREE``
 the whole grid runs with the code of another checkout (``TREE``, e.g. a ``git worktree`` of
 ``main``, imported through ``PYTHONPATH``) and with this one's, alternating ``--repeat`` times,
-into ``simulate_grid_side_by_side.md``.
+into ``simulate_grid_side_by_side.md``, saying whether the two runs' result tables are the same
+byte for byte.
 
 Run: ``python benchmarks/simulate_grid.py [--robots LIST] [--workers W] [--preset P] [--no-per-robot]
 [--cluster ADDRESS] [--baseline TREE [--repeat N]]``
@@ -32,6 +33,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results" / "simulate_grid.md"
 ICPL = ROOT / ".venv" / "bin" / "icpl"
 PYTHON = ROOT / ".venv" / "bin" / "python"
+RESULT_FILES = ("games.csv", "results.csv", "paired.csv")
+"""The tables of a run that must be the same byte for byte whatever code computed them faster."""
 
 
 def timed_run(
@@ -40,10 +43,12 @@ def timed_run(
     preset: str,
     cluster: str | None = None,
     tree: pathlib.Path | None = None,
+    keep: dict[str, bytes] | None = None,
 ) -> tuple[float, float]:
     """Seconds of wall time of one grid run and the 1-minute load average just before it.
 
-    With ``tree`` the command imports ``study`` and ``server`` from that checkout.
+    With ``tree`` the command imports ``study`` and ``server`` from that checkout; ``keep``
+    receives the contents of the run's result tables (``RESULT_FILES``).
     """
     env = dict(os.environ) if tree is None else {**os.environ, "PYTHONPATH": str(tree)}
     if tree is not None:
@@ -58,7 +63,10 @@ def timed_run(
         command += ["--cluster", cluster] if cluster else []
         started = time.perf_counter()
         subprocess.run(command, check=True, capture_output=True, env=env, cwd=tree or ROOT)
-        return time.perf_counter() - started, load
+        seconds = time.perf_counter() - started
+        if keep is not None:
+            keep.update({name: (pathlib.Path(out) / name).read_bytes() for name in RESULT_FILES})
+        return seconds, load
 
 
 def _commit(tree: pathlib.Path) -> str:
@@ -83,13 +91,15 @@ def side_by_side(args: argparse.Namespace, robots: tuple[str, ...]) -> None:
         f"Before: `{baseline}` at {_commit(baseline)} (imported through `PYTHONPATH`).",
         f"After: `{ROOT}` at {_commit(ROOT)}.",
         "",
-        "| run | code | wall time (s) | load average before |",
-        "|---|---|---|---|",
+        "| run | code | wall time (s) | load average before | tables the same as before's |",
+        "|---|---|---|---|---|",
     ]
     for run in range(1, args.repeat + 1):
+        tables: dict[str, dict[str, bytes]] = {"before": {}, "after": {}}
         for label, tree in (("before", baseline), ("after", None)):
-            seconds, load = timed_run(robots, args.workers, args.preset, tree=tree)
-            lines.append(f"| {run} | {label} | {seconds:.1f} | {load:.2f} |")
+            seconds, load = timed_run(robots, args.workers, args.preset, tree=tree, keep=tables[label])
+            same = "" if label == "before" else ("yes" if tables["after"] == tables["before"] else "**no**")
+            lines.append(f"| {run} | {label} | {seconds:.1f} | {load:.2f} | {same} |")
             print(lines[-1], flush=True)
     uptime = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     lines += ["", f"`uptime` at the end: {uptime}"]
