@@ -630,6 +630,10 @@ def _accepted(factory: Callable[..., Any], candidates: Mapping[str, Any]) -> dic
     return {key: value for key, value in candidates.items() if key in accepted}
 
 
+SHARED_CACHES = ("solution", "fits")
+"""The parameters ``shared_parameters`` builds: caches that change no result, only the time it takes."""
+
+
 def shared_parameters(game: ICPLGame, settings: Settings, robot_beta: float) -> dict[str, Any]:
     """What the players of one configuration share at one robot ``β``: the ``solution`` and MaxEnt's ``fits``.
 
@@ -770,8 +774,8 @@ class ConfigurationResult:
 
 
 def _plain(parameters: Mapping[str, Any]) -> tuple[tuple[str, Any], ...]:
-    """The parameters that make a player what it is: all but the shared cache (``solution``)."""
-    return tuple(sorted((k, v) for k, v in parameters.items() if k != "solution"))
+    """The parameters that make a player what it is: all but the shared caches (``shared_parameters``)."""
+    return tuple(sorted((k, v) for k, v in parameters.items() if k not in SHARED_CACHES))
 
 
 def _rows(

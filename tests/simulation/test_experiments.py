@@ -473,3 +473,24 @@ def test_the_prag_ped_solution_is_built_for_the_runs_reading_lookahead_and_robot
         "pragped", game, **robot_parameters("pragped", settings, 0.9, 5.0, {"solution": solution})
     )
     assert robot.solution is solution
+
+
+def test_a_robot_without_a_beta_plays_once_for_every_robot_beta_though_its_fits_are_shared(monkeypatch):
+    """MaxEnt's shared fits are a cache: they must not make its games differ between robot β values."""
+    import study.experiments as experiments
+
+    calls = []
+    real = experiments.interact
+    monkeypatch.setattr(experiments, "interact", lambda *a, **k: calls.append(1) or real(*a, **k))
+    settings = settings_for(
+        get_experiment("figure2"),
+        robots=("maxent",),
+        humans=("optimistic",),
+        configs=1,
+        robot_betas=(1.0, 5.0),
+    )
+    config = configurations(settings)[0]
+    result = run_configuration(settings, 0, config)
+    assert len(calls) == 1
+    assert {row.robot_beta for row in result.rows} == {1.0, 5.0}
+    assert "fits" in shared_parameters(get_domain("declutter").build(config, PRESETS["paper"]), settings, 1.0)
