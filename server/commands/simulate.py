@@ -118,7 +118,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="tree levels in which Prag-Ped's belief moves, or 'exact' (1)",
     )
     science.add_argument(
-        "--metric", metavar="NAME", help="optimum (the paper's % of optimal) or baseline (vs always waiting)"
+        "--metric", metavar="NAME", help="optimum (the paper's %% of optimal) or baseline (vs always waiting)"
     )
     science.add_argument("--info-gain-weight", metavar="X", help="weight of BaISL's information gain")
     science.add_argument(

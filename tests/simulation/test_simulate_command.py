@@ -361,3 +361,12 @@ def test_the_baseline_metric_writes_the_baseline_return_of_every_round(tmp_path)
         if game["robot"] == "wait":
             assert float(game["fraction"]) == 0.0 and game["stalled"] == "1" and game["steps"] == "21"
     assert "(R - B) / (R* - B)" in json.loads((out / "results.json").read_text())["metric"]
+
+
+@pytest.mark.parametrize("command", ["simulate", "serve", "bots"])
+def test_every_commands_help_prints(command, capsys):
+    """argparse formats help strings with %: a literal one must be written %%."""
+    with pytest.raises(SystemExit) as done:
+        main([command, "--help"])
+    assert done.value.code == 0
+    assert "usage:" in capsys.readouterr().out
