@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import os
 import pathlib
+import resource
 import subprocess
 import tempfile
 import time
@@ -44,11 +45,14 @@ def timed_run(
     cluster: str | None = None,
     tree: pathlib.Path | None = None,
     keep: dict[str, bytes] | None = None,
+    cpu: list[float] | None = None,
+    robot_betas: str | None = None,
 ) -> tuple[float, float]:
     """Seconds of wall time of one grid run and the 1-minute load average just before it.
 
     With ``tree`` the command imports ``study`` and ``server`` from that checkout; ``keep``
-    receives the contents of the run's result tables (``RESULT_FILES``).
+    receives the contents of the run's result tables (``RESULT_FILES``) and ``cpu`` the CPU
+    seconds of the command and its worker processes.
     """
     env = dict(os.environ) if tree is None else {**os.environ, "PYTHONPATH": str(tree)}
     if tree is not None:
@@ -61,12 +65,21 @@ def timed_run(
         command = [str(ICPL), "simulate", "--experiment", "figures2-3", "--robots", ",".join(robots)]
         command += ["--preset", preset, "--workers", str(workers), "--out", out, "--quiet"]
         command += ["--cluster", cluster] if cluster else []
-        started = time.perf_counter()
+        command += ["--robot-betas", robot_betas] if robot_betas else []
+        started, cpu_started = time.perf_counter(), _children_cpu()
         subprocess.run(command, check=True, capture_output=True, env=env, cwd=tree or ROOT)
         seconds = time.perf_counter() - started
+        if cpu is not None:
+            cpu.append(_children_cpu() - cpu_started)
         if keep is not None:
             keep.update({name: (pathlib.Path(out) / name).read_bytes() for name in RESULT_FILES})
         return seconds, load
+
+
+def _children_cpu() -> float:
+    """User and system CPU seconds of every finished child process (and theirs) so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def _commit(tree: pathlib.Path) -> str:
@@ -84,22 +97,29 @@ def side_by_side(args: argparse.Namespace, robots: tuple[str, ...]) -> None:
         "# Full Figure 2 + Figure 3 grid side by side: another checkout's code (before), this one's (after)",
         "",
         f"`icpl simulate --experiment figures2-3 --robots {','.join(robots)} --preset {args.preset} "
-        f"--workers {args.workers}` on {os.cpu_count()} cores, {time.strftime('%Y-%m-%d %H:%M')},"
+        f"--workers {args.workers}{f' --robot-betas {args.robot_betas}' if args.robot_betas else ''}` on "
+        f"{os.cpu_count()} cores, {time.strftime('%Y-%m-%d %H:%M')},"
         f" measured by `benchmarks/simulate_grid.py --baseline {baseline} --repeat {args.repeat}"
         + (f" --robots {args.robots}" if args.robots else "")
+        + (f" --robot-betas {args.robot_betas}" if args.robot_betas else "")
         + "`.",
         f"Before: `{baseline}` at {_commit(baseline)} (imported through `PYTHONPATH`).",
         f"After: `{ROOT}` at {_commit(ROOT)}.",
         "",
-        "| run | code | wall time (s) | load average before | tables the same as before's |",
-        "|---|---|---|---|---|",
+        "| run | code | wall time (s) | CPU time of all processes (s) | load average before "
+        "| tables the same as before's |",
+        "|---|---|---|---|---|---|",
     ]
     for run in range(1, args.repeat + 1):
         tables: dict[str, dict[str, bytes]] = {"before": {}, "after": {}}
         for label, tree in (("before", baseline), ("after", None)):
-            seconds, load = timed_run(robots, args.workers, args.preset, tree=tree, keep=tables[label])
+            cpu: list[float] = []
+            kept = tables[label]
+            seconds, load = timed_run(
+                robots, args.workers, args.preset, tree=tree, keep=kept, cpu=cpu, robot_betas=args.robot_betas
+            )
             same = "" if label == "before" else ("yes" if tables["after"] == tables["before"] else "**no**")
-            lines.append(f"| {run} | {label} | {seconds:.1f} | {load:.2f} | {same} |")
+            lines.append(f"| {run} | {label} | {seconds:.1f} | {cpu[0]:.1f} | {load:.2f} | {same} |")
             print(lines[-1], flush=True)
     uptime = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     lines += ["", f"`uptime` at the end: {uptime}"]
@@ -117,6 +137,7 @@ def main() -> None:
     parser.add_argument("--cluster", help="also run the grid on this Dask cluster (local:N or an address)")
     parser.add_argument("--baseline", help="another checkout whose code runs the grid beside this one's")
     parser.add_argument("--repeat", type=int, default=1, help="with --baseline: runs of each, alternating")
+    parser.add_argument("--robot-betas", help="with --baseline: robot β to sweep (default: the experiment's)")
     args = parser.parse_args()
     experiment = get_experiment("figures2-3")
     wanted = experiment.robots if args.robots is None else tuple(args.robots.split(","))
