@@ -2,20 +2,23 @@
 
 The bot knows only what the page shows: the object types, both agents' rewards, the rules and
 the layout. From them it builds the same decluttering game a person would reason about and acts
-by the human model's policy. Its random choices are seeded by ``(seed, bot, step)``, so a step
-retried after a lost reply is the same step with the same action.
+by the human model's policy. It answers the survey by ``server.bots.answers``; a model that likes
+some partners more asks the experimenter's view which partner a block was. Its random choices are
+seeded by ``(seed, bot, step)``, so a step retried after a lost reply is the same step with the
+same action.
 """
 
 from __future__ import annotations
 
 import secrets
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
+from server.bots.answers import LikertModel
 from server.bots.client import BotError, RetryingClient
 from study.domains.decluttering import (
     DeclutterConfig,
@@ -51,6 +54,8 @@ class BotConfig:
     """Wait the response time a bot reports (``STEP_RESPONSE_MS``) before each step, as a person takes."""
     answers: tuple[tuple[str, str], ...] = ()
     """The comprehension check's answers by item key (a bot cannot read them off the page)."""
+    likert: LikertModel = field(default_factory=LikertModel)
+    """How the bot answers the survey after each partner (``server.bots.answers``)."""
 
 
 @dataclass(frozen=True)
@@ -112,6 +117,8 @@ class Bot:
         self.block: _Block | None = None
         self.steps = 0
         self.last_fraction = 0.5
+        self.public_id = ""
+        self.trait = config.likert.trait(self._rng(4_000_000))
 
     def _rng(self, *key: int) -> np.random.Generator:
         return np.random.default_rng([self.config.seed, self.index, *key])
@@ -155,15 +162,30 @@ class Bot:
         view: dict[str, Any] = outcome["view"]
         return view
 
+    def _partner(self, block: int) -> str:
+        """The key of the partner of ``block``, from the experimenter's view of this session."""
+        detail = self.client.request(
+            "GET",
+            f"/api/experimenter/participants/{self.public_id}",
+            headers={"Authorization": f"Bearer {self.credential}"},
+        )
+        for played in detail["blocks"]:
+            if played["block"] == block:
+                key: str = played["partner"]
+                return key
+        raise BotError(f"bot {self.index}: the session view has no block {block}")
+
     def _survey(self, token: str, survey: dict[str, Any]) -> dict[str, Any]:
         rng = self._rng(1_000_000 + survey["block"])
+        model = self.config.likert
+        partner = self._partner(survey["block"]) if model.shifts else ""
         answers = []
         for item in survey["items"]:
-            value = 1 + (item["scale"] - 1) * self.last_fraction + rng.normal(0, 0.6)
+            latent = model.latent(item["scale"], self.last_fraction, partner, self.trait)
             answers.append(
                 {
                     "item": item["key"],
-                    "value": int(np.clip(round(value), 1, item["scale"])),
+                    "value": model.answer(item["scale"], latent, rng),
                     "response_time_ms": float(rng.uniform(*LIKERT_RESPONSE_MS)),
                 }
             )
@@ -223,6 +245,7 @@ class Bot:
         joined = self.client.post("/api/participants", body, {"Authorization": f"Bearer {self.credential}"})
         token: str = joined["token"]
         view: dict[str, Any] = self.client.get(f"/api/participants/{token}")
+        self.public_id = view["public_id"]
         for _ in range(10_000):
             stage = view["stage"]
             if stage == "complete":

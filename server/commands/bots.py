@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import secrets
 import sys
 import time
 from pathlib import Path
 
+from server.bots.answers import LikertModel
 from server.bots.client import BotError, RetryingClient
 from server.bots.player import BotConfig
 from server.bots.runner import run_bots
@@ -38,6 +40,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--paced", action="store_true", help="wait the reported response time (0.4-2.5 s) before each step"
     )
     parser.add_argument(
+        "--likert-shift",
+        action="append",
+        default=[],
+        metavar="PARTNER=POINTS",
+        help="add POINTS to the survey answers' latent score for the partner with key PARTNER "
+        "(repeatable; a planted effect, server/bots/answers.py)",
+    )
+    parser.add_argument(
+        "--likert-performance",
+        type=float,
+        default=1.0,
+        help="weight of the last round's %% of optimal in the survey answers, 0 to 1 (default 1)",
+    )
+    parser.add_argument(
+        "--likert-trait",
+        type=float,
+        default=0.0,
+        help="sd of a bot's leniency shared by every item (default 0)",
+    )
+    parser.add_argument(
+        "--likert-noise", type=float, default=0.6, help="sd of each answer's own noise (default 0.6)"
+    )
+    parser.add_argument(
         "--study",
         type=Path,
         default=None,
@@ -45,9 +70,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _answers(url: str, path: Path | None, patience: float) -> tuple[tuple[str, str], ...]:
-    """The comprehension answers of the study file, checked to be the one the server runs."""
+def _answers(
+    url: str, path: Path | None, patience: float, likert: LikertModel
+) -> tuple[tuple[str, str], ...]:
+    """The comprehension answers of the study file, checked to be the one the server runs.
+
+    ``ValueError`` too when ``likert`` shifts a partner the study does not have.
+    """
     study = load_study(path or Settings().study_file)
+    partners = {p.key for p in study.definition.partners}
+    unknown = sorted({key for key, _ in likert.shifts} - partners)
+    if unknown:
+        raise ValueError(
+            f"--likert-shift names no partner of the study: {unknown}; choose from {sorted(partners)}"
+        )
     answers = tuple((item.key, item.answer) for item in study.definition.comprehension.items)
     if not answers:
         return ()
@@ -59,6 +95,21 @@ def _answers(url: str, path: Path | None, patience: float) -> tuple[tuple[str, s
     if served != study.hash:
         raise ValueError(f"the server runs study {served[:12]}, not {study.hash[:12]} ({path}); pass --study")
     return answers
+
+
+def likert_model(args: argparse.Namespace) -> LikertModel:
+    """The survey answer model of the ``--likert-*`` options; ``ValueError`` for a malformed one."""
+    shifts = []
+    for text in args.likert_shift:
+        key, sep, points = text.partition("=")
+        try:
+            value = float(points)
+        except ValueError:
+            value = math.nan
+        if not sep or not key.strip() or not math.isfinite(value):
+            raise ValueError(f"--likert-shift takes PARTNER=POINTS, e.g. bal=1.5, not {text!r}")
+        shifts.append((key.strip(), value))
+    return LikertModel(tuple(shifts), args.likert_performance, args.likert_trait, args.likert_noise)
 
 
 def _credential(token_file: Path | None) -> str:
@@ -82,6 +133,11 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
+    try:
+        likert = likert_model(args)
+    except ValueError as error:
+        print(f"icpl bots: {error}", file=sys.stderr)
+        return 2
     credential = _credential(args.token_file)
     if not credential:
         print(
@@ -90,12 +146,12 @@ def run(args: argparse.Namespace) -> int:
         )
         return 2
     try:
-        answers = _answers(args.url, args.study, args.patience)
+        answers = _answers(args.url, args.study, args.patience, likert)
     except (ValueError, BotError) as error:
         print(f"icpl bots: {error}", file=sys.stderr)
         return 2
     config = BotConfig(
-        args.human, args.beta, args.seed, secrets.token_hex(4), args.patience, args.paced, answers
+        args.human, args.beta, args.seed, secrets.token_hex(4), args.patience, args.paced, answers, likert
     )
     started = time.monotonic()
     try:

@@ -5,9 +5,18 @@ The study's partners ``a`` and ``b`` are the same robot with the same parameters
 differ only where the rational human or the robot breaks a tie (each block has its own seeds): in
 some rounds (a quarter of them in one run), by a step or two, in either direction. Against ``c``
 the effect is known from simulation: every simulated participant does better with BaL, by 24 points
-on average (sd 21; d about 1.1). The bots' Likert answers follow only the last round's % of optimal
-(``server.bots.player``), where MaxEnt has caught up, so no Likert effect is planted; the planted
-Likert effect is tested on constructed data (``tests/report/test_inference.py``).
+on average (sd 21; d about 1.1).
+
+The bots answer the survey by the model of ``server.bots.answers`` with no weight on the score
+(``w = 0``), so the Likert effects are exactly the planted shifts: in the main run, ``c`` is liked
+1.5 points more (although it scores lower) and ``a`` and ``b`` alike, with a leniency shared by both
+items (sd 1) that makes the scale consistent; in the null run, on a server of its own, no partner
+is shifted and the items share nothing, so neither partner effects nor a consistent scale lie in
+its answers. The null is tested on that run only: in the main one, seed 41 happens to give the
+identical partners' fluency item a Wilcoxon p of 0.02 (Holm), a chance event (this model with 24
+participants rejects a - b at 0.05 in 2.8% of 400 simulated studies; the test with ties is
+conservative). With the default model the answers follow the last round's score, where MaxEnt is
+still about 9 points behind: a Friedman test found that at p = 0.03 in a run of 24.
 """
 
 from __future__ import annotations
@@ -23,6 +32,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+from server.bots.answers import LikertModel
 from server.bots.player import BotConfig
 from server.bots.runner import run_bots
 from server.cli import main
@@ -33,6 +43,11 @@ from tests.server.helpers import REPO, LiveServer, database, live_server
 pytestmark = pytest.mark.e2e
 
 BOTS = 24
+NULL_BOTS = 12
+LIKED = LikertModel(shifts=(("c", 1.5),), performance=0.0, trait_sd=1.0, noise_sd=0.5)
+"""The main run's answers: ``c`` liked 1.5 points more, items consistent."""
+INDIFFERENT = LikertModel(performance=0.0, trait_sd=0.0, noise_sd=0.5)
+"""The null run's answers: no partner preferred, nothing shared by the items."""
 
 
 @dataclass
@@ -72,9 +87,9 @@ def planted(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Planted]:
                 token = issue_token(session, rotate=True)
             assert token is not None
             _export(server, folder / "empty")
-            run_bots(server.url, token, 1, 1, BotConfig(seed=40, run="single"))
+            run_bots(server.url, token, 1, 1, BotConfig(seed=40, run="single", likert=LIKED))
             _export(server, folder / "single")
-            run_bots(server.url, token, BOTS - 1, 4, BotConfig(seed=41, run="planted"))
+            run_bots(server.url, token, BOTS - 1, 4, BotConfig(seed=41, run="planted", likert=LIKED))
             _export(server, folder / "bundle")
             yield Planted(
                 server, token, folder / "empty", folder / "single", folder / "bundle", folder / "preflight"
@@ -84,6 +99,54 @@ def planted(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Planted]:
             os.environ.pop("ICPL_PREFLIGHT_DIR", None)
         else:
             os.environ["ICPL_PREFLIGHT_DIR"] = before
+
+
+@pytest.fixture(scope="module")
+def indifferent(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The export of ``NULL_BOTS`` bots answering by ``INDIFFERENT``, on a server of its own."""
+    folder = Path(tmp_path_factory.mktemp("indifferent"))
+    with live_server(folder, planted_study()) as server:
+        run_bots(
+            server.url, server.experimenter, NULL_BOTS, 4, BotConfig(seed=43, run="null", likert=INDIFFERENT)
+        )
+        _export(server, folder / "bundle")
+    return folder / "bundle"
+
+
+def _likert(stats: dict[tuple[str, str], dict[str, str]], term: str) -> list[dict[str, str]]:
+    """The Likert rows of ``term`` (``partner``: Friedman, ``a - b``: Wilcoxon), items and composite."""
+    rows = [row for (outcome, t), row in stats.items() if outcome.startswith("Likert ") and t == term]
+    assert len(rows) == 3, rows  # fluency, learned, composite
+    return rows
+
+
+def _alpha(stats: dict[tuple[str, str], dict[str, str]], term: str) -> dict[str, str]:
+    return next(row for (outcome, t), row in stats.items() if outcome.startswith("composite") and t == term)
+
+
+def test_the_planted_liking_is_found(planted: Planted):
+    _report(planted.bundle)
+    stats = _statistics(planted.bundle)
+    for row in _likert(stats, "partner"):
+        assert float(row["p"]) < 0.001 and float(row["effect"]) > 0.3, row  # Friedman, Kendall's W
+    for contrast in ("a - c", "b - c"):
+        for row in _likert(stats, contrast):  # c is liked more: the first partner ranks lower
+            assert float(row["p_holm"]) < 0.01 and float(row["effect"]) < -0.8, row
+    every = _alpha(stats, "every partner")
+    assert every["n"] == str(3 * BOTS) and float(every["effect"]) > 0.8 and float(every["ci_low"]) > 0.6
+
+
+def test_no_likert_effect_is_found_where_none_was_planted(indifferent: Path):
+    done = _report(indifferent)
+    assert f"Report of {NULL_BOTS} participants ({NULL_BOTS} analysed" in done.stdout
+    stats = _statistics(indifferent)
+    for row in _likert(stats, "partner"):
+        assert float(row["p"]) >= 0.05, row
+    for contrast in ("a - b", "a - c", "b - c"):
+        for row in _likert(stats, contrast):
+            assert float(row["p_holm"]) >= 0.05, row
+    every = _alpha(stats, "every partner")  # items that share nothing: no reliability to find
+    assert float(every["ci_low"]) < 0 < float(every["ci_high"])
 
 
 def test_the_bots_games_with_the_identical_partners_differ_only_by_ties(planted: Planted):
