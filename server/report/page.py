@@ -12,6 +12,8 @@ import io
 import math
 from pathlib import Path
 
+from scipy import stats
+
 from server.report import document as doc
 from server.report.inference import ANALYSED, Inference, Statistic
 from server.report.load import Export
@@ -79,6 +81,27 @@ def _descriptive(export: Export) -> list[doc.Block]:
     ]
 
 
+def _small_sample(n: int) -> str:
+    """Which degrees of freedom the mixed model's tests use, why, and what that costs with ``n`` people."""
+    text = (
+        "No small-sample correction (Kenward-Roger or Satterthwaite degrees of freedom): statsmodels "
+        "implements neither, and this report uses no hand-written one. Partner, round, their "
+        "interaction, position and the planned contrasts all vary within participants, so the "
+        "random intercept cancels from them and a correction would give about the residual degrees "
+        "of freedom, which are many: z and chi-square are close there. The marginal means themselves "
+        "carry the between-participant variance, whose degrees of freedom are near n - 1, so their "
+        "z intervals are too narrow with few participants."
+    )
+    if n < 2:
+        return text
+    widen = stats.t.ppf(0.975, n - 1) / stats.norm.ppf(0.975) - 1
+    return (
+        f"{text} For scale: with n = {n}, a t distribution on {n - 1} d.f. would widen a 95% interval "
+        f"by {100 * widen:.0f}%. Before claiming a borderline effect, refit the exported data with a "
+        "Kenward-Roger or Satterthwaite correction (R: lmerTest or pbkrtest)."
+    )
+
+
 def _plan(export: Export, inference: Inference) -> list[doc.Block]:
     d = export.definition
     contrasts = ", ".join(f"{a} - {b}" for a, b in d.planned_contrasts())
@@ -97,8 +120,10 @@ def _plan(export: Export, inference: Inference) -> list[doc.Block]:
                 "intercepts with one variance for every partner and round; % of optimal is bounded (0 to "
                 "100) "
                 "and often at its ceiling, so check the residuals when they matter. Joint tests: Wald "
-                "chi-square of the estimated marginal means; intervals are normal (z), without a "
-                "small-sample correction.",
+                "chi-square of the estimated marginal means (df = the term's number of constraints); "
+                "contrasts and intervals: z, i.e. infinite denominator degrees of freedom, as statsmodels "
+                "reports them.",
+                _small_sample(len(inference.analysed)),
                 f"Planned contrasts of performance: the partners' marginal means {outcome} "
                 "([analysis] outcome), with the difference in points and d = difference / total SD.",
                 "Likert items (ordinal): Friedman test over the partners per item and for the composite "

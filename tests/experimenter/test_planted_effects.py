@@ -185,6 +185,8 @@ def test_the_planted_effect_is_found_and_none_where_none_was_planted(planted: Pl
     ):
         assert section in page
     assert "pct_optimal_marginal_means.png" in page
+    assert "No small-sample correction (Kenward-Roger or Satterthwaite" in page
+    assert f"with n = {BOTS}, a t distribution on {BOTS - 1} d.f. would widen a 95% interval by 6%" in page
 
 
 def test_an_empty_export_and_a_single_participant_give_clear_reports(planted: Planted):
