@@ -19,6 +19,7 @@ from server.definition.loader import load_study
 from server.preflight import store
 from server.preflight.check import DEFAULT_PLANNED, DEFAULT_SIMULATED, default_options, run_check
 from server.preflight.outputs import write
+from server.preflight.runner import Workers
 from server.preflight.sessions import NOISY, RATIONAL, simulated_humans
 from server.settings import Settings
 from server.simulation.progress import ProgressBar
@@ -95,14 +96,16 @@ def run(args: argparse.Namespace) -> int:
     started = time.monotonic()
     sessions = len(options.humans) * options.simulated
     bar = None if args.quiet else ProgressBar(sessions, sys.stderr, label="check-study", unit="sessions")
+    definition = study.definition
     try:
-        preflight = run_check(study, options, on_done=bar.update if bar else None)
+        with Workers(options.workers) as workers:  # one pool for the simulation, timing and figures
+            preflight = run_check(study, options, workers=workers, on_done=bar.update if bar else None)
+            out.mkdir(parents=True, exist_ok=True)
+            timing = definition.timing
+            write(preflight, out, timing.estimated_minutes, timing.time_limit_minutes, workers)
     except KeyboardInterrupt:
         print("\nicpl check-study: interrupted", file=sys.stderr)
         return 130
-    out.mkdir(parents=True, exist_ok=True)
-    definition = study.definition
-    write(preflight, out, definition.timing.estimated_minutes, definition.timing.time_limit_minutes)
     kept = store.keep(out, settings.preflight_dir, study.hash)
     print(preflight.verdict())
     for finding in preflight.findings:

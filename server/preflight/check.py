@@ -21,7 +21,7 @@ from server.definition.loader import LoadedStudy
 from server.definition.schema import StudyDefinition
 from server.preflight import cost, measures, power, timing
 from server.preflight.play import ParticipantResult
-from server.preflight.runner import Task, run_tasks
+from server.preflight.runner import Task, Workers, measure_cost
 from server.preflight.sessions import (
     NOISY,
     TRAINING_ATTEMPTS,
@@ -119,6 +119,7 @@ class Machine:
     load_after: tuple[float, float, float]
     wall_seconds: float
     cpu_seconds: float
+    """This process's CPU time and that of every task on the workers (their start-up not counted)."""
     workers: int
 
 
@@ -175,39 +176,61 @@ def _outcome_values(result: ParticipantResult, key: str, outcome: str) -> float 
     return partner.pct_optimal[-1] if outcome == "final" else float(np.mean(partner.pct_optimal))
 
 
-def power_rows(
-    study: LoadedStudy, results: tuple[ParticipantResult, ...], options: CheckOptions
-) -> list[power.PowerRow]:
-    """Power of every planned contrast under every simulated human (see ``server.preflight.power``)."""
-    analysis = study.definition.analysis
-    contrasts = study.definition.planned_contrasts()
-    rng = np.random.default_rng([options.seed, 1])
-    rows = []
-    for human in options.humans:
+class PowerRows:
+    """Power of every planned contrast, human by human (see ``server.preflight.power``).
+
+    One random stream serves every human in the order of ``options.humans``, so the rows are the
+    same whether a human's power is computed as soon as its sessions are done (beside the
+    simulation of the next ones) or at the end.
+    """
+
+    def __init__(self, study: LoadedStudy, options: CheckOptions) -> None:
+        self.analysis = study.definition.analysis
+        self.contrasts = study.definition.planned_contrasts()
+        self.options = options
+        self.rng = np.random.default_rng([options.seed, 1])
+        self.rows: list[power.PowerRow] = []
+        self.humans = 0
+        """How many of ``options.humans`` have their rows (the next one is ``options.humans[humans]``)."""
+
+    def add(self, results: Iterable[ParticipantResult]) -> None:
+        """The rows of the next human of ``options.humans`` from its sessions among ``results``."""
+        human = self.options.humans[self.humans]
         mine = [r for r in results if r.human == human]
-        for a, b in contrasts:
+        outcome = self.analysis.outcome
+        for a, b in self.contrasts:
             by_row: dict[int | None, list[float]] = {}
             for r in mine:
-                x, y = _outcome_values(r, a, analysis.outcome), _outcome_values(r, b, analysis.outcome)
+                x, y = _outcome_values(r, a, outcome), _outcome_values(r, b, outcome)
                 if x is not None and y is not None:
                     by_row.setdefault(r.row, []).append(x - y)
             pools = [
                 np.array(v) for _, v in sorted(by_row.items(), key=lambda kv: -1 if kv[0] is None else kv[0])
             ]
-            rows.append(
+            self.rows.append(
                 power.analyse(
                     a,
                     b,
                     human.label,
                     pools,
-                    alpha=analysis.alpha,
-                    contrasts=len(contrasts),
-                    target=analysis.power,
-                    planned=options.planned,
-                    rng=rng,
+                    alpha=self.analysis.alpha,
+                    contrasts=len(self.contrasts),
+                    target=self.analysis.power,
+                    planned=self.options.planned,
+                    rng=self.rng,
                 )
             )
-    return rows
+        self.humans += 1
+
+
+def power_rows(
+    study: LoadedStudy, results: tuple[ParticipantResult, ...], options: CheckOptions
+) -> list[power.PowerRow]:
+    """Power of every planned contrast under every simulated human, all at once."""
+    rows = PowerRows(study, options)
+    for _ in options.humans:
+        rows.add(results)
+    return rows.rows
 
 
 def _pace(database_url: str | None) -> tuple[timing.Pace, str]:
@@ -228,19 +251,39 @@ def run_check(
     study: LoadedStudy,
     options: CheckOptions,
     *,
+    workers: Workers | None = None,
     on_done: Callable[[int], None] | None = None,
 ) -> Preflight:
     """Simulate the study, measure everything, and decide the warnings.
 
+    ``workers`` (``options.workers`` new ones when ``None``) play the sessions and, first, time the
+    decisions; this process computes each human's power as soon as its sessions are in.
     ``on_done(n)`` is called as simulated sessions finish (``len(options.humans) *
     options.simulated`` in all): the progress bar.
     """
+    if workers is None:
+        with Workers(options.workers) as own:
+            return run_check(study, options, workers=own, on_done=on_done)
     started, load_before = time.monotonic(), os.getloadavg()
     definition = study.definition
     people = simulated_participants(definition, options.simulated, options.seed)
     compared_ids = _compared(people, options.compared)
     tasks = [Task(p, h, p.index in compared_ids) for h in options.humans for p in people]
-    results = run_tasks(study.source, tasks, workers=options.workers, on_done=on_done)
+    noisy = next((h for h in options.humans if h.beta == NOISY), options.humans[0])
+    timed = workers.submit(measure_cost, study.source, people[:COST_PARTICIPANTS], noisy)
+    power_of = PowerRows(study, options)
+    left = {h: sum(t.human == h for t in tasks) for h in options.humans}
+    done: list[ParticipantResult] = []
+
+    def finished(i: int, result: ParticipantResult) -> None:
+        done.append(result)
+        left[tasks[i].human] -= 1
+        if on_done is not None:
+            on_done(len(done))
+        while power_of.humans < len(options.humans) and left[options.humans[power_of.humans]] == 0:
+            power_of.add(done)
+
+    results = workers.run_tasks(study.source, tasks, finished)
     keys = [p.key for p in definition.partners]
     rounds = definition.task.rounds_per_partner
     every_pair = [(a, b) for i, a in enumerate(keys) for b in keys[i + 1 :]]
@@ -255,11 +298,9 @@ def run_check(
     by_human: dict[str, list[int]] = {}
     for r in results:
         by_human.setdefault(r.human.label, []).append(r.steps)
-    noisy = next((h for h in options.humans if h.beta == NOISY), options.humans[0])
-    times = cost.decision_times(definition, people[:COST_PARTICIPANTS], noisy)
-    cost_rows = cost.cost_rows(definition, times)
+    cost_rows = cost.cost_rows(definition, timed.result())
     horizon = task_game(definition, people[0].human_values, people[0].robot_values).horizon
-    usage = [resource.getrusage(who) for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)]
+    usage = resource.getrusage(resource.RUSAGE_SELF)
     preflight = Preflight(
         study_name=definition.study.name,
         study_version=definition.study.version,
@@ -278,7 +319,7 @@ def run_check(
         pairs=pair_rows,
         same=same,
         training=measures.training(results),
-        power=power_rows(study, results, options),
+        power=power_of.rows,
         pace=pace,
         pace_note=pace_note,
         times=timing.time_rows(definition, by_human, pace),
@@ -289,7 +330,7 @@ def run_check(
             load_before=load_before,
             load_after=os.getloadavg(),
             wall_seconds=time.monotonic() - started,
-            cpu_seconds=sum(u.ru_utime + u.ru_stime for u in usage),
+            cpu_seconds=usage.ru_utime + usage.ru_stime + workers.task_cpu_seconds,
             workers=options.workers,
         ),
     )

@@ -7,6 +7,7 @@ panel says how many there were.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 from matplotlib.axes import Axes
@@ -14,6 +15,7 @@ from matplotlib.figure import Figure
 
 from server.preflight.check import Preflight
 from server.preflight.measures import Interval
+from server.preflight.runner import Workers
 
 DPI = 110
 
@@ -118,11 +120,18 @@ def power_figure(pre: Preflight, path: Path) -> Path:
     return path
 
 
-def write_figures(pre: Preflight, folder: Path) -> list[Path]:
-    """Every figure into ``folder``."""
+FIGURES: tuple[tuple[str, Callable[[Preflight, Path], Path]], ...] = (
+    ("expected_outcomes.png", outcomes_figure),
+    ("paired_differences.png", differences_figure),
+    ("power.png", power_figure),
+)
+"""Every figure: its file name and the function that draws it."""
+
+
+def write_figures(pre: Preflight, folder: Path, workers: Workers | None = None) -> list[Path]:
+    """Every figure into ``folder``, each drawn on one of ``workers`` (here when ``None``)."""
     folder.mkdir(parents=True, exist_ok=True)
-    return [
-        outcomes_figure(pre, folder / "expected_outcomes.png"),
-        differences_figure(pre, folder / "paired_differences.png"),
-        power_figure(pre, folder / "power.png"),
-    ]
+    if workers is None:
+        return [draw(pre, folder / name) for name, draw in FIGURES]
+    drawn = [workers.submit(draw, pre, folder / name) for name, draw in FIGURES]
+    return [future.result() for future in drawn]

@@ -16,6 +16,7 @@ from server.preflight import power as power_module
 from server.preflight.check import Preflight
 from server.preflight.figures import write_figures
 from server.preflight.measures import Interval
+from server.preflight.runner import Workers
 from server.preflight.sessions import TRAINING_ATTEMPTS
 from server.report import document as doc
 
@@ -277,17 +278,24 @@ def blocks(
         *_cost(pre),
         doc.Heading("This run"),
         doc.Paragraph(
-            f"{m.wall_seconds:.1f} s wall, {m.cpu_seconds:.1f} s of CPU (this process and its workers), "
-            f"{m.workers} worker process(es) on {m.cores} cores; load average {m.load_before[0]:.2f} / "
-            f"{m.load_before[1]:.2f} / {m.load_before[2]:.2f} (1, 5, 15 min) before, "
+            f"{m.wall_seconds:.1f} s wall, {m.cpu_seconds:.1f} s of CPU (this process and its workers' "
+            f"tasks), {m.workers} worker process(es) on {m.cores} cores; load average "
+            f"{m.load_before[0]:.2f} / {m.load_before[1]:.2f} / {m.load_before[2]:.2f} (1, 5, 15 min) "
+            "before, "
             f"{m.load_after[0]:.2f} / {m.load_after[1]:.2f} / {m.load_after[2]:.2f} after."
         ),
     ]
 
 
-def write(pre: Preflight, folder: Path, estimate: float | None, limit: float | None) -> list[Path]:
-    """Write the figures, ``preflight.json``, ``preflight.md`` and ``preflight.html`` into ``folder``."""
-    figures = write_figures(pre, folder / "figures")
+def write(
+    pre: Preflight,
+    folder: Path,
+    estimate: float | None,
+    limit: float | None,
+    workers: Workers | None = None,
+) -> list[Path]:
+    """Write the figures (drawn on ``workers``), ``preflight.json``, ``.md`` and ``.html`` into ``folder``."""
+    figures = write_figures(pre, folder / "figures", workers)
     page = blocks(pre, figures, estimate, limit)
     files = {
         "preflight.json": json.dumps(record(pre), indent=2, ensure_ascii=False) + "\n",

@@ -102,7 +102,7 @@ def simulate(
     source: str, participant: SimulatedParticipant, human: SimulatedHuman, *, compare: bool
 ) -> ParticipantResult:
     """Play the session with ``human``; with ``compare``, again with common draws, comparing every pair."""
-    definition = _definition(source)
+    definition = study_definition(source)
     plays = play_session(definition, participant, human)
     plans = {plan.key: plan for plan in session_plans(definition, participant)}
     partners = [p for p in plays if p.kind == "partner"]
@@ -145,5 +145,6 @@ def _outcome(play: BlockPlay) -> PartnerOutcome:
 
 
 @lru_cache(maxsize=4)
-def _definition(source: str) -> StudyDefinition:
+def study_definition(source: str) -> StudyDefinition:
+    """The study of ``source``, parsed once per process (every task of a worker shares it)."""
     return parse_study(source, "study under check").definition

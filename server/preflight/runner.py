@@ -1,20 +1,29 @@
-"""Play the simulated sessions of a pre-flight on a pool of processes.
+"""The processes of a pre-flight: started once, used for every phase that can run beside another.
 
-Each task is one participant with one simulated human (``server.preflight.play.simulate``); its
-result depends only on the study's text, the participant and the human, so results put back in
-task order are the same whatever the number of workers. Workers start with ``spawn``, as
-``icpl simulate``'s do (``server.simulation.runner``).
+Each simulation task is one participant with one simulated human
+(``server.preflight.play.simulate``); its result depends only on the study's text, the participant
+and the human, so results put back in task order are the same whatever the number of workers.
+The same pool times the robots' decisions (``measure_cost``, first, so that it runs beside the
+simulation rather than after it) and draws the figures (``server.preflight.figures``), so no core
+waits while another works alone. Workers start with ``spawn``, as ``icpl simulate``'s do
+(``server.simulation.runner``); with one worker everything runs in this process.
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from types import TracebackType
+from typing import Any, TypeVar
 
-from server.preflight.play import ParticipantResult, simulate
+from server.preflight import cost
+from server.preflight.play import ParticipantResult, simulate, study_definition
 from server.preflight.sessions import SimulatedHuman, SimulatedParticipant
+
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -26,42 +35,97 @@ class Task:
     compare: bool
 
 
-def _play(source: str, task: Task) -> ParticipantResult:
+def play(source: str, task: Task) -> ParticipantResult:
+    """Play one task (what a worker runs)."""
     return simulate(source, task.participant, task.human, compare=task.compare)
 
 
-def run_tasks(
-    source: str,
-    tasks: Sequence[Task],
-    *,
-    workers: int,
-    on_done: Callable[[int], None] | None = None,
-) -> tuple[ParticipantResult, ...]:
-    """Play every task on ``workers`` processes (in this one when 1); results in task order.
+def measure_cost(
+    source: str, participants: Sequence[SimulatedParticipant], human: SimulatedHuman
+) -> dict[str, list[float]]:
+    """``cost.decision_times`` of the study with the source ``source`` (what a worker runs)."""
+    return cost.decision_times(study_definition(source), participants, human)
 
-    ``on_done(n)`` is called with the number of tasks finished so far.
+
+def _measured(function: Callable[..., T], *args: Any) -> tuple[T, float]:
+    """``function(*args)`` and the CPU seconds it took in the worker."""
+    started = time.process_time()
+    result = function(*args)
+    return result, time.process_time() - started
+
+
+class Workers:
+    """``count`` worker processes for the whole pre-flight (none when ``count`` is 1); a context manager.
+
+    ``task_cpu_seconds`` adds up the CPU time of every task finished on a worker (their start-up
+    not counted): the workers live past the point where their own CPU could be read.
     """
-    if workers < 1:
-        raise ValueError(f"workers must be at least 1, got {workers}")
-    if workers == 1 or len(tasks) <= 1:
-        results = []
-        for task in tasks:
-            results.append(_play(source, task))
-            if on_done is not None:
-                on_done(len(results))
-        return tuple(results)
-    done: dict[int, ParticipantResult] = {}
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool:
-        futures: dict[Future[ParticipantResult], int] = {
-            pool.submit(_play, source, task): i for i, task in enumerate(tasks)
-        }
-        try:
+
+    def __init__(self, count: int) -> None:
+        if count < 1:
+            raise ValueError(f"workers must be at least 1, got {count}")
+        self.count = count
+        self.task_cpu_seconds = 0.0
+        self._pool = (
+            ProcessPoolExecutor(max_workers=count, mp_context=multiprocessing.get_context("spawn"))
+            if count > 1
+            else None
+        )
+
+    def __enter__(self) -> Workers:
+        return self
+
+    def __exit__(
+        self, kind: type[BaseException] | None, error: BaseException | None, trace: TracebackType | None
+    ) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=kind is not None)
+
+    def submit(self, function: Callable[..., T], *args: Any) -> Future[T]:
+        """Run ``function(*args)`` on a worker (here and now with one worker); its future."""
+        future: Future[T] = Future()
+        if self._pool is None:
+            try:
+                future.set_result(function(*args))
+            except Exception as error:  # handed to whoever asks for the result, as a pool would
+                future.set_exception(error)
+            return future
+
+        def relay(measured: Future[tuple[T, float]]) -> None:
+            try:
+                result, seconds = measured.result()
+            except BaseException as error:
+                future.set_exception(error)
+                return
+            self.task_cpu_seconds += seconds  # callbacks run one at a time, on the pool's thread
+            future.set_result(result)
+
+        self._pool.submit(_measured, function, *args).add_done_callback(relay)
+        return future
+
+    def run_tasks(
+        self,
+        source: str,
+        tasks: Sequence[Task],
+        on_result: Callable[[int, ParticipantResult], None] | None = None,
+    ) -> tuple[ParticipantResult, ...]:
+        """Play every task; results in task order.
+
+        ``on_result(i, result)`` is called in this process as each task finishes, in the order
+        they finish (in task order with one worker).
+        """
+        done: dict[int, ParticipantResult] = {}
+
+        def finished(i: int, result: ParticipantResult) -> None:
+            done[i] = result
+            if on_result is not None:
+                on_result(i, result)
+
+        if self._pool is None:
+            for i, task in enumerate(tasks):
+                finished(i, play(source, task))
+        else:
+            futures = {self.submit(play, source, task): i for i, task in enumerate(tasks)}
             for future in as_completed(futures):
-                done[futures[future]] = future.result()
-                if on_done is not None:
-                    on_done(len(done))
-        except BaseException:
-            pool.shutdown(wait=True, cancel_futures=True)
-            raise
-    return tuple(done[i] for i in range(len(tasks)))
+                finished(futures[future], future.result())
+        return tuple(done[i] for i in range(len(tasks)))

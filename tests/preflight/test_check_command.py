@@ -131,3 +131,27 @@ def test_bad_options_exit_2_with_one_line(
 def test_a_missing_study_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
     assert main(["check-study", str(tmp_path / "nope.toml")]) == 2
     assert "cannot be read" in capsys.readouterr().err
+
+
+MEASURED = ("created_at", "verdict", "cost", "per_core", "machine")
+"""What differs between two runs of the same pre-flight: when it ran, and what it timed there."""
+
+
+def test_two_workers_find_what_one_finds(checked, tmp_path: Path):
+    """One pool plays the sessions, times the decisions and draws the figures; the power comes per
+    human as its sessions finish. None of it may change a number."""
+    folder, study, _ = checked
+    options = ("--simulate", "6", "--humans", "optimistic", "--out", str(tmp_path / "out"))
+    done = _check(tmp_path, str(study), *options, "--workers", "2")
+    assert done.returncode == 0, done.stderr
+    one = json.loads((folder / "out" / "preflight.json").read_text())
+    two = json.loads((tmp_path / "out" / "preflight.json").read_text())
+    assert (
+        two["machine"]["workers"] == two["options"].pop("workers") == 2 and one["options"].pop("workers") == 1
+    )
+    assert two["machine"]["cpu_seconds"] > 0
+    assert {k: v for k, v in two.items() if k not in MEASURED} == {
+        k: v for k, v in one.items() if k not in MEASURED
+    }
+    assert [c["partner"] for c in two["cost"]] == [c["partner"] for c in one["cost"]]
+    assert all(p.read_bytes().startswith(PNG) for p in (tmp_path / "out" / "figures").iterdir())
