@@ -51,12 +51,12 @@ def phases(study_file: pathlib.Path) -> list[tuple[str, float, float]]:
     """Every phase of a one-worker pre-flight of ``study_file``: ``(phase, wall s, CPU s)``.
 
     ``run_check`` runs as the command runs it; its tasks, the decision timing and the power are
-    timed by wrapping the functions it calls (``runner.play``, ``check.measure_cost``,
+    timed by wrapping the functions it calls (``runner.play``, ``cost.decision_times``,
     ``PowerRows.add``), so nothing is run twice.
     """
     clock = Clock()
     from server.definition.loader import load_study
-    from server.preflight import check, runner
+    from server.preflight import check, cost, runner
     from server.preflight.outputs import write
     from server.preflight.sessions import simulated_humans
 
@@ -85,7 +85,9 @@ def phases(study_file: pathlib.Path) -> list[tuple[str, float, float]]:
         return f"simulate {task.human.label}, participants {kind}"
 
     runner.play = timed(task_label, runner.play)
-    check.measure_cost = timed(f"time the decisions ({check.COST_PARTICIPANTS} sessions)", check.measure_cost)
+    cost.decision_times = timed(
+        f"time the decisions ({check.COST_PARTICIPANTS} sessions)", cost.decision_times
+    )
     check.PowerRows.add = timed("power by simulation", check.PowerRows.add)  # type: ignore[method-assign]
     with runner.Workers(1) as workers:
         preflight = check.run_check(study, options, workers=workers)

@@ -21,7 +21,7 @@ from server.definition.loader import LoadedStudy
 from server.definition.schema import StudyDefinition
 from server.preflight import cost, measures, power, timing
 from server.preflight.play import ParticipantResult
-from server.preflight.runner import Task, Workers, measure_cost
+from server.preflight.runner import Task, Workers
 from server.preflight.sessions import (
     NOISY,
     TRAINING_ATTEMPTS,
@@ -256,8 +256,8 @@ def run_check(
 ) -> Preflight:
     """Simulate the study, measure everything, and decide the warnings.
 
-    ``workers`` (``options.workers`` new ones when ``None``) play the sessions and, first, time the
-    decisions; this process computes each human's power as soon as its sessions are in.
+    ``workers`` (``options.workers`` new ones when ``None``) play the sessions; this process
+    computes each human's power as soon as its sessions are in, then times the decisions alone.
     ``on_done(n)`` is called as simulated sessions finish (``len(options.humans) *
     options.simulated`` in all): the progress bar.
     """
@@ -269,8 +269,6 @@ def run_check(
     people = simulated_participants(definition, options.simulated, options.seed)
     compared_ids = _compared(people, options.compared)
     tasks = [Task(p, h, p.index in compared_ids) for h in options.humans for p in people]
-    noisy = next((h for h in options.humans if h.beta == NOISY), options.humans[0])
-    timed = workers.submit(measure_cost, study.source, people[:COST_PARTICIPANTS], noisy)
     power_of = PowerRows(study, options)
     left = {h: sum(t.human == h for t in tasks) for h in options.humans}
     done: list[ParticipantResult] = []
@@ -298,7 +296,10 @@ def run_check(
     by_human: dict[str, list[int]] = {}
     for r in results:
         by_human.setdefault(r.human.label, []).append(r.steps)
-    cost_rows = cost.cost_rows(definition, timed.result())
+    # Timed with the workers idle, so that they do not contend with it (docs/experimenter.md, Cost).
+    noisy = next((h for h in options.humans if h.beta == NOISY), options.humans[0])
+    times = cost.decision_times(definition, people[:COST_PARTICIPANTS], noisy)
+    cost_rows = cost.cost_rows(definition, times)
     horizon = task_game(definition, people[0].human_values, people[0].robot_values).horizon
     usage = resource.getrusage(resource.RUSAGE_SELF)
     preflight = Preflight(

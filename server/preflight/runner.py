@@ -1,12 +1,11 @@
-"""The processes of a pre-flight: started once, used for every phase that can run beside another.
+"""The processes of a pre-flight: started once, for the simulated sessions and the figures.
 
 Each simulation task is one participant with one simulated human
 (``server.preflight.play.simulate``); its result depends only on the study's text, the participant
 and the human, so results put back in task order are the same whatever the number of workers.
-The same pool times the robots' decisions (``measure_cost``, first, so that it runs beside the
-simulation rather than after it) and draws the figures (``server.preflight.figures``), so no core
-waits while another works alone. Workers start with ``spawn``, as ``icpl simulate``'s do
-(``server.simulation.runner``); with one worker everything runs in this process.
+The same pool draws the figures (``server.preflight.figures``). Workers start with ``spawn``, as
+``icpl simulate``'s do (``server.simulation.runner``); with one worker everything runs in this
+process.
 """
 
 from __future__ import annotations
@@ -19,8 +18,7 @@ from dataclasses import dataclass
 from types import TracebackType
 from typing import Any, TypeVar
 
-from server.preflight import cost
-from server.preflight.play import ParticipantResult, simulate, study_definition
+from server.preflight.play import ParticipantResult, simulate
 from server.preflight.sessions import SimulatedHuman, SimulatedParticipant
 
 T = TypeVar("T")
@@ -38,13 +36,6 @@ class Task:
 def play(source: str, task: Task) -> ParticipantResult:
     """Play one task (what a worker runs)."""
     return simulate(source, task.participant, task.human, compare=task.compare)
-
-
-def measure_cost(
-    source: str, participants: Sequence[SimulatedParticipant], human: SimulatedHuman
-) -> dict[str, list[float]]:
-    """``cost.decision_times`` of the study with the source ``source`` (what a worker runs)."""
-    return cost.decision_times(study_definition(source), participants, human)
 
 
 def _measured(function: Callable[..., T], *args: Any) -> tuple[T, float]:
