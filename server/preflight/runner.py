@@ -34,8 +34,13 @@ class Task:
 
 
 def play(source: str, task: Task) -> ParticipantResult:
-    """Play one task (what a worker runs)."""
+    """Play one task."""
     return simulate(source, task.participant, task.human, compare=task.compare)
+
+
+def play_all(source: str, tasks: Sequence[Task]) -> list[ParticipantResult]:
+    """Play ``tasks`` one after another in one process (what a worker runs)."""
+    return [play(source, task) for task in tasks]
 
 
 def _measured(function: Callable[..., T], *args: Any) -> tuple[T, float]:
@@ -102,8 +107,11 @@ class Workers:
     ) -> tuple[ParticipantResult, ...]:
         """Play every task; results in task order.
 
-        ``on_result(i, result)`` is called in this process as each task finishes, in the order
-        they finish (in task order with one worker).
+        A participant's tasks (one per simulated human) go to one worker together: they share
+        the participant's games and robots (``server.services.games`` caches them per process),
+        which a worker then builds once rather than each worker again. Participants go in the
+        order of their first task. ``on_result(i, result)`` is called in this process for every
+        task as its participant's tasks finish (task by task, in task order, with one worker).
         """
         done: dict[int, ParticipantResult] = {}
 
@@ -116,7 +124,13 @@ class Workers:
             for i, task in enumerate(tasks):
                 finished(i, play(source, task))
         else:
-            futures = {self.submit(play, source, task): i for i, task in enumerate(tasks)}
+            groups: dict[int, list[int]] = {}
+            for i, task in enumerate(tasks):
+                groups.setdefault(task.participant.index, []).append(i)
+            futures = {
+                self.submit(play_all, source, [tasks[i] for i in group]): group for group in groups.values()
+            }
             for future in as_completed(futures):
-                finished(futures[future], future.result())
+                for i, result in zip(futures[future], future.result(), strict=True):
+                    finished(i, result)
         return tuple(done[i] for i in range(len(tasks)))
