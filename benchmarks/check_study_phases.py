@@ -52,7 +52,7 @@ def phases(study_file: pathlib.Path) -> list[tuple[str, float, float]]:
 
     ``run_check`` runs as the command runs it; its tasks, the decision timing and the power are
     timed by wrapping the functions it calls (``runner.play``, ``cost.decision_times``,
-    ``PowerRows.add``), so nothing is run twice.
+    ``check.power_rows``), so nothing is run twice.
     """
     clock = Clock()
     from server.definition.loader import load_study
@@ -88,7 +88,7 @@ def phases(study_file: pathlib.Path) -> list[tuple[str, float, float]]:
     cost.decision_times = timed(
         f"time the decisions ({check.COST_PARTICIPANTS} sessions)", cost.decision_times
     )
-    check.PowerRows.add = timed("power by simulation", check.PowerRows.add)  # type: ignore[method-assign]
+    check.power_rows = timed("power by simulation (every human and contrast)", check.power_rows)
     with runner.Workers(1) as workers:
         preflight = check.run_check(study, options, workers=workers)
         clock.lap("-")

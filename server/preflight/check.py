@@ -176,61 +176,39 @@ def _outcome_values(result: ParticipantResult, key: str, outcome: str) -> float 
     return partner.pct_optimal[-1] if outcome == "final" else float(np.mean(partner.pct_optimal))
 
 
-class PowerRows:
-    """Power of every planned contrast, human by human (see ``server.preflight.power``).
-
-    One random stream serves every human in the order of ``options.humans``, so the rows are the
-    same whether a human's power is computed as soon as its sessions are done (beside the
-    simulation of the next ones) or at the end.
-    """
-
-    def __init__(self, study: LoadedStudy, options: CheckOptions) -> None:
-        self.analysis = study.definition.analysis
-        self.contrasts = study.definition.planned_contrasts()
-        self.options = options
-        self.rng = np.random.default_rng([options.seed, 1])
-        self.rows: list[power.PowerRow] = []
-        self.humans = 0
-        """How many of ``options.humans`` have their rows (the next one is ``options.humans[humans]``)."""
-
-    def add(self, results: Iterable[ParticipantResult]) -> None:
-        """The rows of the next human of ``options.humans`` from its sessions among ``results``."""
-        human = self.options.humans[self.humans]
+def power_rows(
+    study: LoadedStudy, results: tuple[ParticipantResult, ...], options: CheckOptions
+) -> list[power.PowerRow]:
+    """Power of every planned contrast under every simulated human (see ``server.preflight.power``)."""
+    analysis = study.definition.analysis
+    contrasts = study.definition.planned_contrasts()
+    rng = np.random.default_rng([options.seed, 1])
+    rows = []
+    for human in options.humans:
         mine = [r for r in results if r.human == human]
-        outcome = self.analysis.outcome
-        for a, b in self.contrasts:
+        for a, b in contrasts:
             by_row: dict[int | None, list[float]] = {}
             for r in mine:
-                x, y = _outcome_values(r, a, outcome), _outcome_values(r, b, outcome)
+                x, y = _outcome_values(r, a, analysis.outcome), _outcome_values(r, b, analysis.outcome)
                 if x is not None and y is not None:
                     by_row.setdefault(r.row, []).append(x - y)
             pools = [
                 np.array(v) for _, v in sorted(by_row.items(), key=lambda kv: -1 if kv[0] is None else kv[0])
             ]
-            self.rows.append(
+            rows.append(
                 power.analyse(
                     a,
                     b,
                     human.label,
                     pools,
-                    alpha=self.analysis.alpha,
-                    contrasts=len(self.contrasts),
-                    target=self.analysis.power,
-                    planned=self.options.planned,
-                    rng=self.rng,
+                    alpha=analysis.alpha,
+                    contrasts=len(contrasts),
+                    target=analysis.power,
+                    planned=options.planned,
+                    rng=rng,
                 )
             )
-        self.humans += 1
-
-
-def power_rows(
-    study: LoadedStudy, results: tuple[ParticipantResult, ...], options: CheckOptions
-) -> list[power.PowerRow]:
-    """Power of every planned contrast under every simulated human, all at once."""
-    rows = PowerRows(study, options)
-    for _ in options.humans:
-        rows.add(results)
-    return rows.rows
+    return rows
 
 
 def _pace(database_url: str | None) -> tuple[timing.Pace, str]:
@@ -256,8 +234,8 @@ def run_check(
 ) -> Preflight:
     """Simulate the study, measure everything, and decide the warnings.
 
-    ``workers`` (``options.workers`` new ones when ``None``) play the sessions; this process
-    computes each human's power as soon as its sessions are in, then times the decisions alone.
+    ``workers`` (``options.workers`` new ones when ``None``) play the sessions; this process then
+    times the decisions with the workers idle.
     ``on_done(n)`` is called as simulated sessions finish (``len(options.humans) *
     options.simulated`` in all): the progress bar.
     """
@@ -269,19 +247,15 @@ def run_check(
     people = simulated_participants(definition, options.simulated, options.seed)
     compared_ids = _compared(people, options.compared)
     tasks = [Task(p, h, p.index in compared_ids) for h in options.humans for p in people]
-    power_of = PowerRows(study, options)
-    left = {h: sum(t.human == h for t in tasks) for h in options.humans}
-    done: list[ParticipantResult] = []
+    finished = 0
 
-    def finished(i: int, result: ParticipantResult) -> None:
-        done.append(result)
-        left[tasks[i].human] -= 1
+    def count(_i: int, _result: ParticipantResult) -> None:
+        nonlocal finished
+        finished += 1
         if on_done is not None:
-            on_done(len(done))
-        while power_of.humans < len(options.humans) and left[options.humans[power_of.humans]] == 0:
-            power_of.add(done)
+            on_done(finished)
 
-    results = workers.run_tasks(study.source, tasks, finished)
+    results = workers.run_tasks(study.source, tasks, count)
     keys = [p.key for p in definition.partners]
     rounds = definition.task.rounds_per_partner
     every_pair = [(a, b) for i, a in enumerate(keys) for b in keys[i + 1 :]]
@@ -320,7 +294,7 @@ def run_check(
         pairs=pair_rows,
         same=same,
         training=measures.training(results),
-        power=power_of.rows,
+        power=power_rows(study, results, options),
         pace=pace,
         pace_note=pace_note,
         times=timing.time_rows(definition, by_human, pace),
