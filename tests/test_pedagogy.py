@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from study.choice import tied_best
+from study.choice import TIE_TOLERANCE, tied_best
 from study.domains.decluttering import (
     PRESETS,
     DeclutterConfig,
@@ -15,6 +15,7 @@ from study.domains.decluttering import (
     distinct_permutations,
     sample_configuration,
 )
+from study.game import ICPLGame
 from study.humans import pedagogic_human
 from study.interaction import interact
 from study.pedagogy import DEFAULT_LOOKAHEAD, PragPedSolution, robot_marginal
@@ -383,6 +384,41 @@ def test_prag_ped_explains_its_decision_and_breaks_ties_by_its_seed_and_clock():
         assert np.allclose(d.predicted_human, state.belief @ node.policy[:, d.action, :])
     later = dataclasses.replace(state, clock=dataclasses.replace(state.clock, round_index=1))
     assert [pragped(game, seed=k).decide(later, s).action for k in range(30)] != [d.action for d in decisions]
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_the_robots_best_response_in_the_recursion_counts_a_tie_at_the_tolerance_edge(model):
+    # One step, two robot actions, one human action. Under θ0 robot action 1 is worth exactly
+    # TIE_TOLERANCE less than action 0; under θ1 it is worth 10 and action 0 nothing. With the belief
+    # on θ0 the two actions are tied by the rule every rational agent uses (study.choice, the edge
+    # included), so the value the pedagogic human expects is their mean under each hypothesis.
+    T = np.zeros((2, 2, 1, 2))
+    T[..., 1] = 1.0
+    R_human = np.zeros((2, *T.shape))
+    R_human[0, 0, :, 0, 1] = (1.0, 1.0 - TIE_TOLERANCE)
+    R_human[1, 0, 1, 0, 1] = 10.0
+    game = ICPLGame(
+        name="tie edge",
+        T=T,
+        R_task=np.zeros_like(T),
+        R_robot=np.zeros_like(T),
+        R_human=R_human,
+        available_robot=np.ones((2, 2), dtype=bool),
+        available_human=np.ones((2, 1), dtype=bool),
+        terminal=np.array([False, True]),
+        initial_state=0,
+        horizon=1,
+        robot_actions=("r0", "r1"),
+        human_actions=("h0",),
+        state_names=("start", "end"),
+        hypothesis_names=("θ0", "θ1"),
+    )
+    belief = [1.0, 0.0]
+    node = PragPedSolution(game, beta=1.0, lookahead=None, pedagogic_model=model).node(0, 0, np.array(belief))
+    assert node.robot_scores.tolist() == [1.0, 1.0 - TIE_TOLERANCE]
+    assert tied_best(node.robot_scores).tolist() == [0, 1]
+    assert node.value.tolist() == pytest.approx([1.0 - TIE_TOLERANCE / 2, 5.0], abs=1e-12)
+    assert_node_matches(node, naive.pedagogic_node(game, 1.0, 0, 0, belief, model), game, 0)
 
 
 def test_prag_ped_and_the_pedagogic_human_reject_what_they_cannot_use():

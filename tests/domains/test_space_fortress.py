@@ -124,6 +124,9 @@ def test_arrays_follow_the_rules_in_every_reachable_state(config):
                 state_of[after] = s_next
                 frontier.append(after)
     assert len(state_of) == game.n_states, "every state is reachable"
+    # States are numbered as this search first meets them (breadth first, legal joint actions in
+    # index order): a stored step names its states by these numbers (state_before, state_after).
+    assert list(state_of.values()) == list(range(game.n_states))
 
 
 @given(configs())

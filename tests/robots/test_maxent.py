@@ -34,7 +34,7 @@ from study.robots.maxent import (
 )
 from study.robots.registry import make_robot
 from tests import naive
-from tests.strategies import declutter_cases, games
+from tests.strategies import declutter_cases, games, random_games
 
 # Features of the paper's three types: robot removed (hf, hn, lf), human removed (hf, hn, lf), step.
 HEAVY_PAIRS = ((0, 3), (1, 4))
@@ -155,6 +155,23 @@ def test_soft_backward_pass_matches_the_naive_recursion(case, seed):
                 assert solution.Q[t, s, a_r, a_h] == pytest.approx(q, abs=1e-9)
                 assert solution.policy[t, s, a_r, a_h] == pytest.approx(policy[t][s][(a_r, a_h)], abs=1e-12)
     assert np.all(solution.V[game.horizon] == 0)
+
+
+@given(random_games(), st.integers(0, 2**31 - 1))
+def test_soft_backward_pass_matches_the_naive_recursion_when_states_differ_beyond_exps_range(game, seed):
+    # The start state's rewards lie 800 below the others': exp(-800) is 0 in floating point, so the
+    # log-sum-exp must be taken state by state (each V is log Σ exp Q over that state's own actions).
+    game = dataclasses.replace(game, horizon=1)
+    offset = np.where(np.arange(game.n_states) == game.initial_state, -400.0, 400.0)
+    rng = np.random.default_rng(seed)
+    reward = offset[:, None, None] + rng.normal(size=game.available_joint.shape)
+    solution = soft_backward(game, reward)
+    Q, V, policy = naive.soft_values(game, lambda s, a_r, a_h: float(reward[s, a_r, a_h]))
+    for s in range(game.n_states):
+        assert solution.V[0, s] == pytest.approx(V[0][s], abs=1e-9)
+        for (a_r, a_h), q in Q[0][s].items():
+            assert solution.Q[0, s, a_r, a_h] == pytest.approx(q, abs=1e-9)
+            assert solution.policy[0, s, a_r, a_h] == pytest.approx(policy[0][s][(a_r, a_h)], abs=1e-12)
 
 
 @given(declutter_cases(max_count=2, horizon=3), st.integers(0, 2**31 - 1))
