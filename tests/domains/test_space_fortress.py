@@ -124,8 +124,23 @@ def test_arrays_follow_the_rules_in_every_reachable_state(config):
                 state_of[after] = s_next
                 frontier.append(after)
     assert len(state_of) == game.n_states, "every state is reachable"
-    # States are numbered as this search first meets them (breadth first, legal joint actions in
-    # index order): a stored step names its states by these numbers (state_before, state_after).
+
+
+def test_states_are_numbered_in_the_order_a_breadth_first_search_meets_them():
+    # Legal joint actions in index order, from the start. A stored step names its states by these
+    # numbers (state_before, state_after), so the numbering is part of the stored data.
+    game = figure_11_game()
+    state_of = {EMPTY: game.initial_state}
+    frontier = deque([EMPTY])
+    while frontier:
+        done = frontier.popleft()
+        if finished(done):
+            continue
+        for a_r, a_h in legal_joint(done):
+            after, _, _ = joint_step(done, a_r, a_h)
+            if after not in state_of:
+                state_of[after] = int(np.argmax(game.T[state_of[done], a_r, a_h]))
+                frontier.append(after)
     assert list(state_of.values()) == list(range(game.n_states))
 
 
