@@ -26,6 +26,7 @@ from study.robots.bapl import bapl
 from study.robots.base import RoundClock, Step
 from study.robots.bayesian import BeliefState, bal
 from study.robots.registry import ROBOTS, make_robot
+from tests import naive
 from tests.strategies import declutter_cases, random_belief
 
 TOLERANCE = 1e-7
@@ -516,6 +517,39 @@ def test_the_rounds_after_are_what_learning_in_this_round_is_worth():
         decision = robot.decide(robot.start_round(robot.initial_state()), game.initial_state)
         gains.append(decision.learning_value[2])  # waiting
     assert gains[0] < gains[1] < gains[2]
+
+
+def test_in_the_last_round_nothing_follows_and_an_unknown_length_values_only_this_round():
+    game = dishwasher_game()
+    belief = np.log([0.7, 0.3])
+    last = bapl(game, rounds=3).decide(BeliefState(belief, RoundClock(2, 0)), game.initial_state)
+    for robot in (bapl(game), bapl(game, rounds=1)):
+        alone = robot.decide(BeliefState(belief, RoundClock(0, 0)), game.initial_state)
+        np.testing.assert_array_equal(alone.scores, last.scores)
+    first = bapl(game, rounds=3).decide(BeliefState(belief, RoundClock(0, 0)), game.initial_state)
+    assert first.learning_value[2] > last.learning_value[2]  # two rounds to come make waiting worth more
+
+
+def test_learning_starts_in_the_round_learning_starts_round_names():
+    game = dishwasher_game()
+    robot = bapl(game, beta=2.0, learning_starts_round=1)
+    s, a_h = game.initial_state, 1
+    step = Step(s, 0, a_h, int(np.argmax(game.T[s, 0, a_h])))
+    for round_index, expected in ((0, [0.5, 0.5]), (1, naive.observe(game, 0.9, 2.0, [0.5, 0.5], s, a_h))):
+        state = BeliefState(np.log([0.5, 0.5]), RoundClock(round_index, 0))
+        assert np.allclose(robot.observe(state, step).belief, expected, atol=1e-12)
+
+
+def test_a_decision_carries_its_belief_and_algorithm_1s_predicted_human():
+    game = dishwasher_game()
+    robot = bapl(game, beta=2.0, rounds=2)
+    state = BeliefState(np.log([0.8, 0.2]), RoundClock(0, 0))
+    s = game.initial_state
+    decision = robot.decide(state, s)
+    np.testing.assert_array_equal(decision.belief, state.belief)
+    expected = naive.mixture(game, 0.9, 2.0, [0.8, 0.2], s)  # line 9: Σ_θ b(θ) π̂_h(a_h | s; θ)
+    for a_h in range(game.n_human_actions):
+        assert decision.predicted_human[a_h] == pytest.approx(expected.get(a_h, 0.0), abs=1e-12)
 
 
 def test_the_ablation_without_planned_learning_scores_the_frozen_values():
