@@ -15,6 +15,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from study.belief_planning import BeliefSpacePlanner
 from study.birl import potentials, update_log_belief
 from study.domains.decluttering import PRESETS, declutter_game, dishwasher_game, sample_configuration
 from study.domains.space_fortress import figure_11_game
@@ -22,7 +23,7 @@ from study.game import ICPLGame
 from study.humans import optimistic_human
 from study.interaction import interact
 from study.planning import backward_induction
-from study.robots.bapl import bapl
+from study.robots.bapl import DEFAULT_LOOKAHEAD, bapl
 from study.robots.base import RoundClock, Step
 from study.robots.bayesian import BeliefState, bal
 from study.robots.registry import ROBOTS, make_robot
@@ -454,6 +455,38 @@ def test_bapl_is_in_the_registry_and_gets_the_interactions_length():
 def test_bad_parameters_are_rejected(parameters, message):
     with pytest.raises(ValueError, match=message):
         bapl(dishwasher_game(), **parameters)
+
+
+def test_the_factorys_defaults_are_the_documented_ones():
+    robot = bapl(dishwasher_game())
+    assert (robot.name, robot.lam, robot.beta, robot.lookahead, robot.rounds) == (
+        "BaPL",
+        0.9,
+        1.0,
+        DEFAULT_LOOKAHEAD,
+        None,
+    )
+    assert (robot.learning_starts_round, robot.plan_learning, robot.seed) == (0, True, 0)
+
+
+def test_the_planner_rejects_what_it_cannot_use_and_learns_by_default():
+    game = dishwasher_game()
+    with pytest.raises(ValueError, match="beta must be positive and finite, got inf"):
+        BeliefSpacePlanner(game, 0.9, float("inf"), 2)
+    planner = BeliefSpacePlanner(game, 0.9, 5.0, 2)
+    s, uniform = game.initial_state, np.log([0.5, 0.5])
+    message = f"step {game.horizon} is outside the round's horizon of {game.horizon} steps"
+    with pytest.raises(ValueError, match=message):
+        planner.root_values(game.horizon, s, uniform, rounds_after=0)
+    with pytest.raises(ValueError, match="rounds_after must be non-negative, got -1"):
+        planner.root_values(0, s, uniform, rounds_after=-1)
+    with pytest.raises(ValueError, match=r"log_belief must have shape \(2,\), got \(3,\)"):
+        planner.root_values(0, s, np.log(np.full(3, 1 / 3)), rounds_after=0)
+    default = planner.root_values(0, s, uniform, rounds_after=1).scores
+    np.testing.assert_array_equal(
+        default, planner.root_values(0, s, uniform, rounds_after=1, learn=True).scores
+    )
+    assert not np.array_equal(default, planner.root_values(0, s, uniform, rounds_after=1, learn=False).scores)
 
 
 def test_bad_calls_are_rejected():
