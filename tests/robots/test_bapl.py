@@ -499,7 +499,9 @@ def test_bad_calls_are_rejected():
         robot.decide(state, game.n_states)
     with pytest.raises(ValueError, match="terminal"):
         robot.decide(state, int(np.flatnonzero(game.terminal)[0]))
-    with pytest.raises(ValueError, match="horizon"):
+    with pytest.raises(
+        ValueError, match=f"step {game.horizon} is past the round's horizon of {game.horizon}"
+    ):
         robot.decide(BeliefState(state.log_belief, RoundClock(0, game.horizon)), game.initial_state)
 
 
