@@ -221,6 +221,16 @@ def test_gradient_is_the_derivative_of_the_objective(seed, cut_short):
         assert gradient[f] == pytest.approx((up - down) / (2 * eps), abs=1e-5)
 
 
+def test_the_robot_fits_with_its_own_prior_precision():
+    game = dishwasher_game()
+    rng = np.random.default_rng(1)
+    rounds = sample_rounds(game, soft_backward(game, np.zeros(game.available_joint.shape)).policy, rng, 3)
+    robot = maxent(game, l2=5.0)
+    weak, strong = (fit_weights(game, rounds, iterations=robot.iterations, l2=l2) for l2 in (0.1, 5.0))
+    np.testing.assert_array_equal(robot.fits.weights(rounds), strong)
+    assert np.linalg.norm(strong) < np.linalg.norm(weak)  # a sharper prior pulls the weights to zero
+
+
 def test_a_cut_round_counts_as_a_prefix_not_as_a_whole_round():
     game = small_game()
     s0 = game.initial_state
