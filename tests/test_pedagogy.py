@@ -423,37 +423,37 @@ def test_the_robots_best_response_in_the_recursion_counts_a_tie_at_the_tolerance
 
 @pytest.mark.parametrize("model", MODELS)
 def test_the_recursion_sums_over_every_successor_of_a_stochastic_transition(model):
-    # From the start, every joint action leads to a middle state or to the end with probability 1/2
-    # each; from the middle, to the end. The continuation is the expectation over both successors.
-    T = np.zeros((3, 2, 2, 3))
+    # From the start, every joint action leads to one of two middle states with probability 1/2
+    # each; from either, to the end. The continuation is the expectation over both successors.
+    T = np.zeros((4, 2, 2, 4))
     T[0, ..., 1] = T[0, ..., 2] = 0.5
-    T[1:, ..., 2] = 1.0
-    live = np.array([1.0, 1.0, 0.0])[:, None, None, None]
-    R_human = (
-        np.stack([np.arange(36.0).reshape(3, 2, 2, 3) % 5, np.arange(36.0).reshape(3, 2, 2, 3) % 3]) * live
-    )
+    T[1:, ..., 3] = 1.0
+    live = np.array([1.0, 1.0, 1.0, 0.0])[:, None, None, None]
+    values = np.arange(64.0).reshape(4, 2, 2, 4)
+    R_human = np.stack([values % 5, values % 3]) * live
     game = ICPLGame(
         name="stochastic",
         T=T,
         R_task=np.ones_like(T) * live,
         R_robot=np.zeros_like(T),
         R_human=R_human,
-        available_robot=np.ones((3, 2), dtype=bool),
-        available_human=np.ones((3, 2), dtype=bool),
-        terminal=np.array([False, False, True]),
+        available_robot=np.ones((4, 2), dtype=bool),
+        available_human=np.ones((4, 2), dtype=bool),
+        terminal=np.array([False, False, False, True]),
         initial_state=0,
         horizon=2,
         robot_actions=("r0", "r1"),
         human_actions=("h0", "h1"),
-        state_names=("start", "middle", "end"),
+        state_names=("start", "left", "right", "end"),
         hypothesis_names=("θ0", "θ1"),
     )
     belief = [0.4, 0.6]
     for lookahead in (0, 1, None):
         solution = PragPedSolution(game, beta=1.0, lookahead=lookahead, pedagogic_model=model)
         node = solution.node(0, 0, np.array(belief))
-        depth = None if lookahead is None else lookahead
-        assert_node_matches(node, naive.pedagogic_node(game, 1.0, 0, 0, belief, model, depth=depth), game, 0)
+        assert_node_matches(
+            node, naive.pedagogic_node(game, 1.0, 0, 0, belief, model, depth=lookahead), game, 0
+        )
 
 
 def test_prag_ped_and_the_pedagogic_human_reject_what_they_cannot_use():
