@@ -78,3 +78,14 @@ def test_a_mask_broadcasts_over_leading_axes():
     policy = boltzmann(values, available, 1.0)
     assert policy.shape == (3, 4) and np.all(policy[:, 1] == 0)
     assert np.allclose(policy.sum(axis=1), 1.0)
+
+
+def test_values_broadcast_over_a_mask_with_more_axes():
+    # One row of values for every row of a mask: each row is the Boltzmann rule over its own actions.
+    values = np.array([1.0, 2.0, 0.0])
+    available = np.array([[True, True, False], [True, False, True], [True, True, True]])
+    for beta in (2.0, math.inf):
+        policy = boltzmann(values, available, beta)
+        assert policy.shape == (3, 3)
+        for row, mask in zip(policy, available, strict=True):
+            assert np.allclose(row, naive(list(values), list(mask), beta), rtol=1e-12, atol=0)
