@@ -654,6 +654,10 @@ def shared_parameters(game: ICPLGame, settings: Settings, robot_beta: float) -> 
     return shared
 
 
+PRAGPED = "pragped"
+"""The registry's name of the Prag-Ped robot, the one robot ``pragped_lookahead`` is for."""
+
+
 def robot_parameters(
     name: str, settings: Settings, lam: float, robot_beta: float, shared: Mapping[str, Any] | None = None
 ) -> dict[str, Any]:
@@ -662,7 +666,8 @@ def robot_parameters(
     Candidates are ``lam``, ``beta`` (the robot's ``β``), ``info_gain_weight``,
     ``learning_starts_round``, ``pedagogic_model``, ``lookahead`` (Prag-Ped's) and the ``shared``
     objects; a robot without an information-gain term (BaL) gets no weight, one without ``λ``
-    (Prag-Ped) no ``λ``.
+    (Prag-Ped) no ``λ``. ``pragped_lookahead`` is Prag-Ped's alone: BaPL's ``lookahead`` counts
+    levels of another search and keeps its own default.
     """
     candidates = {
         "lam": lam,
@@ -670,7 +675,7 @@ def robot_parameters(
         "info_gain_weight": settings.info_gain_weight,
         "learning_starts_round": settings.learning_starts_round,
         "pedagogic_model": settings.pedagogic_model,
-        "lookahead": settings.pragped_lookahead,
+        **({"lookahead": settings.pragped_lookahead} if name == PRAGPED else {}),
         **(shared or {}),
     }
     return _accepted(ROBOTS[name], candidates)

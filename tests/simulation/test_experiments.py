@@ -164,6 +164,10 @@ def test_a_robot_gets_only_the_settings_it_takes():
         "lookahead": 1,
     }
     assert robot_parameters("wait", settings, 0.8, 3.0) == {}
+    # --pragped-lookahead is Prag-Ped's: BaPL, whose lookahead is another search's, keeps its own.
+    deeper = dataclasses.replace(settings, pragped_lookahead=2)
+    assert robot_parameters("pragped", deeper, 0.8, 3.0)["lookahead"] == 2
+    assert "lookahead" not in robot_parameters("bapl", deeper, 0.8, 3.0)
 
 
 def test_a_configuration_does_not_depend_on_how_many_are_drawn():
