@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 from study.belief_planning import BeliefSpacePlanner
 from study.birl import potentials, update_log_belief
+from study.choice import TIE_TOLERANCE
 from study.domains.decluttering import PRESETS, declutter_game, dishwasher_game, sample_configuration
 from study.domains.space_fortress import figure_11_game
 from study.game import ICPLGame
@@ -688,3 +689,190 @@ def test_one_robot_decides_the_same_from_many_threads_while_its_cache_evicts(mon
         fresh = bapl(game, rounds=3)
         assert np.array_equal(scores, fresh.decide(BeliefState(log_belief, state.clock), s).scores)
     assert len(shared.planner._leaves) <= 8
+
+
+# -- the search's size, its tie rule and its cache -----------------------------------------------
+
+
+def naive_inner_nodes(
+    game: ICPLGame,
+    t: int,
+    s: int,
+    log_belief: np.ndarray,
+    *,
+    lam: float,
+    beta: float,
+    lookahead: int,
+    learn: bool,
+) -> int:
+    """Distinct inner nodes ``(level, s, b)`` of the walk: not terminal, before the step limit and
+    above the lookahead, reached by available joint actions with ``T > 0``; beliefs equal to 9
+    decimals are one node (the search meets equal beliefs exactly, whatever path reached them)."""
+    potential = potentials(game, lam)
+    seen: set[tuple] = set()
+
+    def walk(t_: int, s_: int, lb: np.ndarray, k: int) -> None:
+        if game.terminal[s_] or t_ == game.horizon or k == lookahead:
+            return
+        key = (k, s_, tuple(np.round(lb, 9) + 0.0))
+        if key in seen:
+            return
+        seen.add(key)
+        for a_r in range(game.n_robot_actions):
+            for a_h in range(game.n_human_actions):
+                if not (game.available_robot[s_, a_r] and game.available_human[s_, a_h]):
+                    continue
+                child_lb = update_log_belief(lb, potential[:, s_, a_h], beta) if learn else lb
+                for s2 in range(game.n_states):
+                    if game.T[s_, a_r, a_h, s2] > 0:
+                        walk(t_ + 1, s2, child_lb, k + 1)
+
+    walk(t, s, np.asarray(log_belief, dtype=float), 0)
+    return len(seen)
+
+
+@settings(max_examples=40, deadline=None)
+@given(tiny_games(), st.integers(1, 3), st.booleans(), st.integers(0, 2**32 - 1))
+def test_the_search_counts_each_distinct_inner_node_once(game, lookahead, learn, seed):
+    rng = np.random.default_rng(seed)
+    log_belief = random_belief(rng, game.n_hypotheses)
+    s = int(rng.choice(np.flatnonzero(~game.terminal)))
+    t = int(rng.integers(game.horizon))
+    planner = BeliefSpacePlanner(game, 0.9, 5.0, lookahead)
+    values = planner.root_values(t, s, log_belief, rounds_after=1, learn=learn)
+    kwargs = {"lam": 0.9, "beta": 5.0, "lookahead": lookahead, "learn": learn}
+    assert values.nodes == naive_inner_nodes(game, t, s, log_belief, **kwargs)
+
+
+@pytest.mark.parametrize("lookahead", [1, 2, 3])
+def test_the_search_counts_each_distinct_inner_node_once_in_deterministic_games(lookahead):
+    """Decluttering's transitions are deterministic (most ``T`` are 0) and its beliefs meet again."""
+    preset = PRESETS["paper"]
+    games = [
+        dishwasher_game(),
+        figure_11_game(),
+        declutter_game(sample_configuration(np.random.default_rng(1), preset, (1, 2, 2)), preset=preset),
+    ]
+    for game in games:
+        uniform = np.log(np.full(game.n_hypotheses, 1 / game.n_hypotheses))
+        planner = BeliefSpacePlanner(game, 0.9, 1.0, lookahead)
+        for learn in (True, False):
+            values = planner.root_values(0, game.initial_state, uniform, rounds_after=2, learn=learn)
+            kwargs = {"lam": 0.9, "beta": 1.0, "lookahead": lookahead, "learn": learn}
+            assert values.nodes == naive_inner_nodes(game, 0, game.initial_state, uniform, **kwargs)
+
+
+def tie_edge_game(horizon: int) -> ICPLGame:
+    """A chain ``s0 → … → end``, one human action. In the last state before the end, under θ0 robot
+    action 1 is worth exactly ``TIE_TOLERANCE`` less than action 0 (a step cost of -1 each); under θ1
+    action 1 is worth 10 and action 0 nothing. Earlier states have one available robot action."""
+    S = horizon + 1
+    T = np.zeros((S, 2, 1, S))
+    for s in range(S):
+        T[s, :, :, min(s + 1, S - 1)] = 1.0
+    R_human = np.zeros((2, *T.shape))
+    last = S - 2
+    R_human[0, last, :, 0, S - 1] = (-1.0, -1.0 - TIE_TOLERANCE)
+    R_human[1, last, 1, 0, S - 1] = 10.0
+    available_robot = np.ones((S, 2), dtype=bool)
+    available_robot[:last, 1] = False
+    return ICPLGame(
+        name="tie edge",
+        T=T,
+        R_task=np.zeros_like(T),
+        R_robot=np.zeros_like(T),
+        R_human=R_human,
+        available_robot=available_robot,
+        available_human=np.ones((S, 1), dtype=bool),
+        terminal=np.arange(S) == S - 1,
+        initial_state=0,
+        horizon=horizon,
+        robot_actions=("r0", "r1"),
+        human_actions=("h0",),
+        state_names=tuple(f"s{i}" for i in range(S)),
+        hypothesis_names=("θ0", "θ1"),
+        gamma=1.0,
+    )
+
+
+def test_eq_5s_plan_counts_a_joint_action_at_the_tolerance_edge_as_tied():
+    """As for every rational agent (``study.choice``, the edge included): with the belief on θ0 the
+    two joint actions tie, so the plan's value under each θ is their mean."""
+    from study.belief_planning import plan_values
+
+    game = tie_edge_game(horizon=1)
+    belief = np.array([1.0, 0.0])
+    (V,) = plan_values(game, belief[None])
+    assert V[0, :, 0].tolist() == pytest.approx([-1.0 - TIE_TOLERANCE / 2, 5.0], abs=1e-12)
+    np.testing.assert_allclose(V, naive_plan_values(game, belief), atol=1e-12)
+
+
+def test_the_robots_choice_below_the_root_counts_an_action_at_the_tolerance_edge_as_tied():
+    """One level below the root the robot's two actions score exactly ``TIE_TOLERANCE`` apart under
+    the belief on θ0: the node's value is their mean, ``TIE_TOLERANCE / 2`` below the better one."""
+    game = tie_edge_game(horizon=2)
+    log_belief = np.array([0.0, -np.inf])  # the belief (1, 0)
+    values = BeliefSpacePlanner(game, 0.9, 1.0, 2).root_values(0, 0, log_belief, rounds_after=0)
+    expected = naive_scores(game, 0, 0, log_belief, lam=0.9, beta=1.0, lookahead=2, rounds_after=0)
+    assert values.scores[0] == pytest.approx(-1.0 - TIE_TOLERANCE / 2, abs=1e-13)
+    np.testing.assert_allclose(values.scores, expected, atol=1e-13)
+
+
+def test_the_plan_cache_keeps_its_size_and_drops_the_oldest_first(monkeypatch):
+    import study.belief_planning
+
+    monkeypatch.setattr(study.belief_planning, "LEAF_CACHE_SIZE", 4)
+    game = dishwasher_game()
+    planner = BeliefSpacePlanner(game, 0.9, 1.0, 2)
+    beliefs = [np.log([p, 1 - p]) for p in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6)]
+    for belief in beliefs:
+        planner._plan_values([belief[None]])
+    kept = [np.round(belief, study.belief_planning.BELIEF_DECIMALS).tobytes() for belief in beliefs[-4:]]
+    assert list(planner._leaves) == kept
+
+
+def near_tie_game(gap: float) -> ICPLGame:
+    """The human's first action moves the belief (two children of the root, two beliefs); then the
+    robot's two actions differ by ``gap`` under every θ, so by ``gap`` under any belief."""
+    T = np.zeros((3, 2, 2, 3))
+    T[0, :, :, 1] = T[1, :, :, 2] = T[2, :, :, 2] = 1.0
+    R_task = np.zeros_like(T)
+    R_task[1, :, 0, 2] = (1.0, 1.0 - gap)
+    R_human = np.zeros((2, *T.shape))
+    R_human[0, 0, :, 0, 1] = R_human[1, 0, :, 1, 1] = 1.0  # θ0 prefers h0 in s0, θ1 h1
+    available_robot = np.array([[True, False], [True, True], [True, True]])
+    available_human = np.array([[True, True], [True, False], [True, True]])
+    game = ICPLGame(
+        name="near tie",
+        T=T,
+        R_task=R_task,
+        R_robot=np.zeros_like(T),
+        R_human=R_human,
+        available_robot=available_robot,
+        available_human=available_human,
+        terminal=np.array([False, False, True]),
+        initial_state=0,
+        horizon=2,
+        robot_actions=("r0", "r1"),
+        human_actions=("h0", "h1"),
+        state_names=("s0", "s1", "end"),
+        hypothesis_names=("θ0", "θ1"),
+        gamma=1.0,
+    )
+    return game
+
+
+@pytest.mark.parametrize("gap", [0.5 * TIE_TOLERANCE, 1.5 * TIE_TOLERANCE])
+def test_a_near_tie_below_the_root_is_judged_under_the_normalised_belief(gap):
+    """Tied below ``TIE_TOLERANCE`` (the node's value is the mean of the two actions, ``gap / 2``
+    below the exact tie's), not above it (the better action's, the exact tie's value)."""
+    uniform = np.log([0.5, 0.5])
+
+    def scores(game: ICPLGame) -> np.ndarray:
+        return BeliefSpacePlanner(game, 0.9, 5.0, 2).root_values(0, 0, uniform, rounds_after=0).scores
+
+    game = near_tie_game(gap)
+    expected = naive_scores(game, 0, 0, uniform, lam=0.9, beta=5.0, lookahead=2, rounds_after=0)
+    np.testing.assert_allclose(scores(game), expected, atol=1e-13)
+    shift = gap / 2 if gap < TIE_TOLERANCE else 0.0
+    assert scores(game)[0] == pytest.approx(scores(near_tie_game(0.0))[0] - shift, abs=1e-13)
