@@ -16,11 +16,11 @@ from functools import cached_property
 import numpy as np
 
 from study.belief_planning import BeliefSpacePlanner
-from study.birl import check_beta, check_lambda, potentials, predicted_policy, update_log_belief
+from study.birl import check_beta, check_lambda, predicted_policy
 from study.choice import tied_best
-from study.game import FloatArray, ICPLGame
-from study.robots.base import Decision, RoundClock, Step, tie_break_rng
-from study.robots.bayesian import BeliefState
+from study.game import ICPLGame
+from study.robots.base import Decision, RoundClock, tie_break_rng
+from study.robots.bayesian import BeliefState, OnlineBIRL
 
 DEFAULT_LOOKAHEAD = 3
 """Levels of the belief search by default: the deepest whose 99th-percentile decision time on the
@@ -30,7 +30,7 @@ depend on the robot's simultaneous one."""
 
 
 @dataclass(frozen=True, eq=False)
-class BayesianPlanningLearner:
+class BayesianPlanningLearner(OnlineBIRL):
     """BaPL: online BIRL (Algorithm 1) and Bayes-adaptive planning over the rest of the interaction.
 
     Args:
@@ -72,30 +72,6 @@ class BayesianPlanningLearner:
     def planner(self) -> BeliefSpacePlanner:
         """The belief-space search; it keeps the Eq. 5 solutions of the beliefs it has met."""
         return BeliefSpacePlanner(self.game, self.lam, self.beta, self.lookahead)
-
-    @cached_property
-    def potential(self) -> FloatArray:
-        """``r(s, a_h | θ)`` of Algorithm 1, line 3, as ``[θ, s, a_h]``."""
-        return potentials(self.game, self.lam)
-
-    def initial_state(self) -> BeliefState:
-        """A uniform prior over ``Θ^h`` before the first round."""
-        n = self.game.n_hypotheses
-        return BeliefState(np.full(n, -np.log(n)), RoundClock())
-
-    def start_round(self, state: BeliefState) -> BeliefState:
-        """Beliefs carry over from round to round."""
-        return BeliefState(state.log_belief, state.clock.next_round())
-
-    def observe(self, state: BeliefState, step: Step) -> BeliefState:
-        """Update the belief with the human's action ``a_h`` in ``s`` (Algorithm 1), as BaL does."""
-        self.game.check_state(step.state)
-        if state.clock.round_index < self.learning_starts_round:
-            return BeliefState(state.log_belief, state.clock.next_step())
-        log_belief = update_log_belief(
-            state.log_belief, self.potential[:, step.state, step.human_action], self.beta
-        )
-        return BeliefState(log_belief, state.clock.next_step())
 
     def rounds_after(self, clock: RoundClock) -> int:
         """How many rounds follow the current one (0 when ``rounds`` is not known)."""

@@ -36,8 +36,45 @@ class BeliefState:
         return np.asarray(np.exp(self.log_belief))
 
 
+class OnlineBIRL:
+    """The belief of an online BIRL learner and its update (Algorithm 1, optimistic human model).
+
+    Shared by the learners that keep BaL's belief (BaL, BaISL, BaPL); a subclass gives ``game``,
+    ``lam``, ``beta`` and ``learning_starts_round`` (rounds before it do not update beliefs).
+    """
+
+    game: ICPLGame
+    lam: float
+    beta: float
+    learning_starts_round: int
+
+    @cached_property
+    def potential(self) -> FloatArray:
+        """``r(s, a_h | θ)`` of Algorithm 1, line 3, as ``[θ, s, a_h]``."""
+        return potentials(self.game, self.lam)
+
+    def initial_state(self) -> BeliefState:
+        """A uniform prior over ``Θ^h`` (Algorithm 3, line 1), before the first round."""
+        n = self.game.n_hypotheses
+        return BeliefState(np.full(n, -np.log(n)), RoundClock())
+
+    def start_round(self, state: BeliefState) -> BeliefState:
+        """Beliefs carry over from round to round."""
+        return BeliefState(state.log_belief, state.clock.next_round())
+
+    def observe(self, state: BeliefState, step: Step) -> BeliefState:
+        """Update the belief with the human's action ``a_h`` in ``s`` (Algorithm 1)."""
+        self.game.check_state(step.state)
+        if state.clock.round_index < self.learning_starts_round:
+            return BeliefState(state.log_belief, state.clock.next_step())
+        log_belief = update_log_belief(
+            state.log_belief, self.potential[:, step.state, step.human_action], self.beta
+        )
+        return BeliefState(log_belief, state.clock.next_step())
+
+
 @dataclass(frozen=True, eq=False)
-class BayesianLearner:
+class BayesianLearner(OnlineBIRL):
     """BaL (``info_gain_weight == 0``) or BaISL (``info_gain_weight > 0``).
 
     Args:
@@ -68,30 +105,6 @@ class BayesianLearner:
         if self.seed < 0:
             raise ValueError(f"seed must be non-negative, got {self.seed}")
         _ = self.potential  # computed once here, so that no decision pays for it
-
-    @cached_property
-    def potential(self) -> FloatArray:
-        """``r(s, a_h | θ)`` of Algorithm 1, line 3, as ``[θ, s, a_h]``."""
-        return potentials(self.game, self.lam)
-
-    def initial_state(self) -> BeliefState:
-        """A uniform prior over ``Θ^h`` (Algorithm 3, line 1), before the first round."""
-        n = self.game.n_hypotheses
-        return BeliefState(np.full(n, -np.log(n)), RoundClock())
-
-    def start_round(self, state: BeliefState) -> BeliefState:
-        """Beliefs carry over from round to round."""
-        return BeliefState(state.log_belief, state.clock.next_round())
-
-    def observe(self, state: BeliefState, step: Step) -> BeliefState:
-        """Update the belief with the human's action ``a_h`` in ``s`` (Algorithm 1)."""
-        self.game.check_state(step.state)
-        if state.clock.round_index < self.learning_starts_round:
-            return BeliefState(state.log_belief, state.clock.next_step())
-        log_belief = update_log_belief(
-            state.log_belief, self.potential[:, step.state, step.human_action], self.beta
-        )
-        return BeliefState(log_belief, state.clock.next_step())
 
     def decide(self, state: BeliefState, s: int) -> Decision:
         """Choose ``a_r`` by Eq. 4 (BaL) or Eq. 8 (BaISL) in state ``s``."""
