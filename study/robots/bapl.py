@@ -19,7 +19,7 @@ from study.belief_planning import BeliefSpacePlanner
 from study.birl import check_beta, check_lambda, predicted_policy
 from study.choice import tied_best
 from study.game import ICPLGame
-from study.robots.base import Decision, RoundClock, tie_break_rng
+from study.robots.base import Decision, RoundClock, check_decision_point, tie_break_rng
 from study.robots.bayesian import BeliefState, OnlineBIRL
 
 DEFAULT_LOOKAHEAD = 3
@@ -84,12 +84,8 @@ class BayesianPlanningLearner(OnlineBIRL):
         ``learning_value`` is the part of each that comes from what the robot expects to learn.
         """
         game = self.game
-        game.check_state(s)
         clock = state.clock
-        if clock.round_index < 0:
-            raise ValueError("start_round must be called before decide")
-        if not 0 <= clock.step_index < game.horizon:
-            raise ValueError(f"step {clock.step_index} is past the round's horizon of {game.horizon} steps")
+        check_decision_point(game, clock, s)
         values = self.planner.root_values(
             clock.step_index,
             s,

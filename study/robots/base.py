@@ -16,7 +16,7 @@ from typing import Protocol, TypeVar
 import numpy as np
 
 from study.choice import tied_best
-from study.game import FloatArray
+from study.game import FloatArray, ICPLGame
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,15 @@ class RoundClock:
     def next_step(self) -> RoundClock:
         """The clock after one more step of this round."""
         return RoundClock(self.round_index, self.step_index + 1)
+
+
+def check_decision_point(game: ICPLGame, clock: RoundClock, s: int) -> None:
+    """``ValueError`` unless ``s`` is a state of ``game`` and ``clock`` is at a step of a started round."""
+    game.check_state(s)
+    if clock.round_index < 0:
+        raise ValueError("start_round must be called before decide")
+    if not 0 <= clock.step_index < game.horizon:
+        raise ValueError(f"step {clock.step_index} is past the round's horizon of {game.horizon} steps")
 
 
 StateT = TypeVar("StateT")

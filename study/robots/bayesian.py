@@ -20,7 +20,7 @@ from study.choice import tied_best
 from study.game import FloatArray, ICPLGame
 from study.information import information_gain, information_switch
 from study.planning import backward_induction, belief_expected_reward
-from study.robots.base import Decision, RoundClock, Step, tie_break_rng
+from study.robots.base import Decision, RoundClock, Step, check_decision_point, tie_break_rng
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,12 +109,8 @@ class BayesianLearner(OnlineBIRL):
     def decide(self, state: BeliefState, s: int) -> Decision:
         """Choose ``a_r`` by Eq. 4 (BaL) or Eq. 8 (BaISL) in state ``s``."""
         game = self.game
-        game.check_state(s)
         clock = state.clock
-        if clock.round_index < 0:
-            raise ValueError("start_round must be called before decide")
-        if not 0 <= clock.step_index < game.horizon:
-            raise ValueError(f"step {clock.step_index} is past the round's horizon of {game.horizon} steps")
+        check_decision_point(game, clock, s)
         belief = state.belief
         Q = backward_induction(game, belief_expected_reward(game, belief), gamma=game.gamma)[
             clock.step_index, s

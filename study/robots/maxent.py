@@ -53,7 +53,7 @@ from scipy.optimize import minimize
 from study.choice import tied_best
 from study.game import FloatArray, ICPLGame
 from study.planning import backward_induction
-from study.robots.base import Decision, RoundClock, Step, tie_break_rng
+from study.robots.base import Decision, RoundClock, Step, check_decision_point, tie_break_rng
 
 GRADIENT_TOLERANCE = 1e-7
 """L-BFGS stops once every component of the (per-round) gradient is this small."""
@@ -409,12 +409,8 @@ class MaxEntLearner:
         whole rounds, so actions that keep more of the round open get more of it.
         """
         game = self.game
-        game.check_state(s)
         clock = state.clock
-        if clock.round_index < 0:
-            raise ValueError("start_round must be called before decide")
-        if not 0 <= clock.step_index < game.horizon:
-            raise ValueError(f"step {clock.step_index} is past the round's horizon of {game.horizon} steps")
+        check_decision_point(game, clock, s)
         Q_all, soft_policy = self._plan(state.weights)
         Q = Q_all[clock.step_index, s]
         summed = np.where(game.available_human[s], Q, 0.0).sum(axis=1)
