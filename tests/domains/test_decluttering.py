@@ -245,3 +245,20 @@ def test_the_game_carries_its_settings_and_rejects_what_it_cannot_build():
         )
     with pytest.raises(ValueError, match=r"^contested must be one of \('human', 'robot'\), got 'nobody'$"):
         step_outcome((1,), 0, 0, (LIGHT,), "nobody")
+
+
+def test_states_and_hypotheses_are_numbered_as_stored_steps_name_them():
+    # A stored step names its states (state_before, state_after) and the belief's hypotheses by
+    # index, so the numbering is part of the stored data: a state is its counts read as a
+    # mixed-radix number, the last object type the least significant digit, and the hypotheses
+    # are the distinct permutations in the order itertools.permutations meets them.
+    config = DeclutterConfig(
+        (3.0, 5.0, 5.0), (1.0, 2.0, 3.0), (1, 2, 2), distinct_permutations((3.0, 5.0, 5.0))
+    )
+    game = declutter_game(config, preset=get_preset("paper"))
+    states = list(itertools.product(range(2), range(3), range(3)))
+    assert game.state_names == tuple(",".join(map(str, c)) for c in states)
+    assert game.initial_state == 1 * 9 + 2 * 3 + 2
+    assert game.state_names[:4] == ("0,0,0", "0,0,1", "0,0,2", "0,1,0")
+    assert game.hypothesis_names == ("3,5,5", "5,3,5", "5,5,3")
+    assert [int(s) for s in np.flatnonzero(game.terminal)] == [0]
