@@ -11,6 +11,7 @@ from study.domains.decluttering import dishwasher_game
 from study.domains.space_fortress import figure_11_game
 from study.humans import expected_reward_human, optimistic_human, pedagogic_human
 from study.interaction import fraction_of_baseline_gap, fraction_of_optimal, interact
+from study.robots.base import Step
 from study.robots.bayesian import baisl, bal
 from study.robots.pragped import pragped
 from study.robots.wait import always_wait
@@ -156,3 +157,18 @@ def test_interact_needs_a_round():
     game = dishwasher_game()
     with pytest.raises(ValueError, match="rounds must be at least 1, got 0"):
         interact(game, 0, bal(game), optimistic_human(game, 0), rounds=0, rng=np.random.default_rng(0))
+
+
+def test_the_robot_that_always_waits_refuses_a_decision_outside_a_round():
+    game = figure_11_game()
+    robot = always_wait(game)
+    with pytest.raises(ValueError, match="start_round must be called before decide"):
+        robot.decide(robot.initial_state(), game.initial_state)
+    clock = robot.start_round(robot.initial_state())
+    with pytest.raises(ValueError, match="state"):
+        robot.decide(clock, game.n_states)
+    wait = Step(game.initial_state, game.robot_noop, game.human_noop, game.initial_state)
+    for _ in range(game.horizon):
+        clock = robot.observe(clock, wait)
+    with pytest.raises(ValueError, match="past the round's horizon"):
+        robot.decide(clock, game.initial_state)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from study.game import ICPLGame
-from study.robots.base import Decision, RoundClock, Step
+from study.robots.base import Decision, RoundClock, Step, check_decision_point
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,9 +48,7 @@ class AlwaysWait:
 
     def decide(self, state: RoundClock, s: int) -> Decision:
         """No-Op, scored 0 against ``-inf`` for every other action."""
-        self.game.check_state(s)
-        if state.round_index < 0:
-            raise ValueError("start_round must be called before decide")
+        check_decision_point(self.game, state, s)
         noop = self.game.robot_noop
         assert noop is not None
         scores = np.full(self.game.n_robot_actions, -np.inf)
