@@ -21,13 +21,12 @@ from limits import RateLimitItem, parse_many
 from limits.storage import Storage
 from limits.strategies import FixedWindowRateLimiter
 from sqlalchemy import delete, select
-from sqlalchemy.dialects.postgresql import insert as postgresql_insert
-from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 from sqlalchemy.exc import SQLAlchemyError
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from server.db.engine import Database
 from server.db.models import RateCounter
+from server.db.upsert import insert_on_conflict
 from server.services.errors import RateLimitedError
 
 log = logging.getLogger("icpl.security")
@@ -102,9 +101,10 @@ class DatabaseCounters(Storage):
         """Add ``amount`` hits to ``key``'s counter (a new window of ``expiry`` s if none is live)."""
         now = time.time()
         with self.db.write() as session:
-            insert = postgresql_insert if session.get_bind().dialect.name == "postgresql" else sqlite_insert
             session.execute(delete(RateCounter).where(RateCounter.expires_at <= now))
-            statement = insert(RateCounter).values(key=key, hits=amount, expires_at=now + expiry)
+            statement = insert_on_conflict(session, RateCounter).values(
+                key=key, hits=amount, expires_at=now + expiry
+            )
             upsert = statement.on_conflict_do_update(
                 index_elements=[RateCounter.key], set_={"hits": RateCounter.hits + amount}
             ).returning(RateCounter.hits)

@@ -9,14 +9,13 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 from sqlalchemy import bindparam, select, update
-from sqlalchemy.dialects.postgresql import insert as postgresql_insert
-from sqlalchemy.dialects.sqlite import insert as sqlite_insert
 from sqlalchemy.orm import Session
 
 from server.db.base import utc_now
 from server.db.engine import Database
 from server.db.models import Participant, StudyVersion
 from server.db.prepared import Write
+from server.db.upsert import insert_on_conflict
 from server.definition.loader import LoadedStudy, parse_study
 from server.services.errors import NotFoundError
 from server.services.games import BlockPlan, block_plans
@@ -55,9 +54,9 @@ def store_study(session: Session, study: LoadedStudy) -> None:
     each join's counterbalancing counts every participant who joined before it.
     """
     info = study.definition.study
-    insert = postgresql_insert if session.get_bind().dialect.name == "postgresql" else sqlite_insert
     values = {"name": info.name, "version": info.version, "source": study.source, "created_at": utc_now()}
-    session.execute(insert(StudyVersion).values(hash=study.hash, **values).on_conflict_do_nothing())
+    statement = insert_on_conflict(session, StudyVersion).values(hash=study.hash, **values)
+    session.execute(statement.on_conflict_do_nothing())
     session.execute(select(StudyVersion.hash).where(StudyVersion.hash == study.hash).with_for_update())
 
 
