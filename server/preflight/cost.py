@@ -2,8 +2,9 @@
 
 For a few simulated sessions, every step's decision is recomputed through the server's own
 ``server.services.steps.decide``: the block's robot from ``games.robot_for`` (an empty cache
-first, as a worker that has not seen the participant), its state rebuilt by replaying the
-block's completed steps, then its decision; each call is timed with ``time.perf_counter``. The
+first, as a worker that has not seen the participant), its state rebuilt from the block's
+completed steps (``steps.robot_state``: from the state it rebuilt for the step before, as a worker
+that served that step), then its decision; each call is timed with ``time.perf_counter``. The
 decision must be the one the simulation played (``RuntimeError`` otherwise: the pre-flight and the
 server would disagree). This is the robot's share of a step only; the HTTP request and the database
 writes come on top (``docs/scaling.md`` measures those).

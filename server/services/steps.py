@@ -13,6 +13,9 @@ step is most of what the server does, and the ORM's bookkeeping was most of a st
 from __future__ import annotations
 
 import dataclasses
+import threading
+import weakref
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any
 
@@ -147,14 +150,44 @@ def as_step(row: Played) -> Step:
     return Step(row.state_before, row.robot_action, row.human_action, row.state_after)
 
 
+_Event = int | Step
+"""What a robot's state is folded over: the start of round ``r`` (an ``int``), or an observed ``Step``."""
+
+_KEPT_STATES = 8
+"""Robot states remembered per robot: the last few a block's requests rebuilt (its next step needs one)."""
+_states: weakref.WeakKeyDictionary[Any, OrderedDict[tuple[_Event, ...], Any]] = weakref.WeakKeyDictionary()
+_states_lock = threading.Lock()
+
+
 def robot_state(robot: Any, completed: list[Played], round_index: int) -> Any:
-    """Rebuild the robot's state at the current step by replaying the block's completed steps."""
-    state = robot.initial_state()
+    """The robot's state at the current step, rebuilt from the block's ``completed`` steps.
+
+    That is its ``initial_state()`` with every round up to ``round_index`` started and the
+    completed steps observed, round by round, as they were played. The fold starts from the
+    longest prefix of these events whose state this process has already rebuilt for ``robot``
+    (a robot and its states are immutable values, and the same events from the same robot give
+    the same state), so a step costs one ``observe``, not a replay of its block. The prefix is
+    matched against the events themselves, as read in the caller's transaction: nothing another
+    request stored since, in this worker or any other, can be missed. The states are kept per
+    robot object (``games.robot_for``'s cache) and go with it.
+    """
+    events: list[_Event] = []
     for r in range(round_index + 1):
-        state = robot.start_round(state)
-        for row in completed:
-            if row.round_index == r:
-                state = robot.observe(state, as_step(row))
+        events.append(r)
+        events.extend(as_step(row) for row in completed if row.round_index == r)
+    key = tuple(events)
+    with _states_lock:
+        known = _states.setdefault(robot, OrderedDict())
+        prefix = max((k for k in known if key[: len(k)] == k), key=len, default=())
+        state = known[prefix] if prefix else robot.initial_state()
+    done = len(prefix)
+    for event in key[done:]:
+        state = robot.start_round(state) if isinstance(event, int) else robot.observe(state, event)
+    with _states_lock:
+        known[key] = state
+        known.move_to_end(key)
+        while len(known) > _KEPT_STATES:
+            known.popitem(last=False)
     return state
 
 
