@@ -47,7 +47,6 @@ from collections import Counter
 from concurrent.futures import ThreadPoolExecutor, wait
 from pathlib import Path
 
-import httpx
 import numpy as np
 from sqlalchemy import func, select
 
@@ -55,7 +54,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.otree_peer import measure  # noqa: E402
-from server.bots.client import BotError, Observer  # noqa: E402
+from server.bots.client import BotError, Connection, Observer  # noqa: E402
 from server.bots.player import BotConfig, BotResult  # noqa: E402
 from server.bots.runner import play_one  # noqa: E402
 from server.db.models import Participant, StepRecord  # noqa: E402
@@ -89,15 +88,20 @@ class Recorder:
             self.submissions.append(status)
 
 
-def _probe(url: str, interval: float, stop: threading.Event, deadline: float, out: list[float]) -> None:
-    with httpx.Client(base_url=url, timeout=30) as client:
+def _probe(port: int, interval: float, stop: threading.Event, deadline: float, out: list[float]) -> None:
+    connection = Connection("127.0.0.1", port)  # the bots' client, one kept-alive connection
+    try:
         for _ in range(int((deadline - time.monotonic()) / interval) + 1):
             if stop.is_set() or time.monotonic() > deadline:
                 return
             started = time.perf_counter()
-            if client.get("/api/health").status_code == 200:
+            if not connection.open:
+                connection = Connection("127.0.0.1", port)
+            if connection.exchange("GET", "/api/health")[0] == 200:
                 out.append(time.perf_counter() - started)
             stop.wait(interval)
+    finally:
+        connection.close()
 
 
 def _arrive(
@@ -243,7 +247,7 @@ def run(args: argparse.Namespace, folder: Path) -> str:
         server_cpu, bots_cpu = _session_cpu(server.process.pid), time.process_time()
         deadline = started + args.seconds
         probe = threading.Thread(
-            target=_probe, args=(server.url, args.probe_interval, stop, deadline, probes)
+            target=_probe, args=(server.port, args.probe_interval, stop, deadline, probes)
         )
         try:
             probe.start()
