@@ -150,13 +150,19 @@ def as_step(row: Played) -> Step:
     return Step(row.state_before, row.robot_action, row.human_action, row.state_after)
 
 
-_Event = int | Step
-"""What a robot's state is folded over: the start of round ``r`` (an ``int``), or an observed ``Step``."""
+_Event = int | tuple[int, int, int, int]
+"""What a robot's state is folded over: the start of round ``r`` (an ``int``), or an observed step
+``(s, a_r, a_h, s')`` (a plain tuple, which hashes and compares faster than a ``Step``)."""
 
 _KEPT_STATES = 8
 """Robot states remembered per robot: the last few a block's requests rebuilt (its next step needs one)."""
 _states: weakref.WeakKeyDictionary[Any, OrderedDict[tuple[_Event, ...], Any]] = weakref.WeakKeyDictionary()
 _states_lock = threading.Lock()
+
+
+def _observed(row: Played) -> tuple[int, int, int, int]:
+    assert row.human_action is not None and row.state_after is not None
+    return row.state_before, row.robot_action, row.human_action, row.state_after
 
 
 def robot_state(robot: Any, completed: list[Played], round_index: int) -> Any:
@@ -174,7 +180,7 @@ def robot_state(robot: Any, completed: list[Played], round_index: int) -> Any:
     events: list[_Event] = []
     for r in range(round_index + 1):
         events.append(r)
-        events.extend(as_step(row) for row in completed if row.round_index == r)
+        events.extend(_observed(row) for row in completed if row.round_index == r)
     key = tuple(events)
     with _states_lock:
         known = _states.setdefault(robot, OrderedDict())
@@ -182,7 +188,7 @@ def robot_state(robot: Any, completed: list[Played], round_index: int) -> Any:
         state = known[prefix] if prefix else robot.initial_state()
     done = len(prefix)
     for event in key[done:]:
-        state = robot.start_round(state) if isinstance(event, int) else robot.observe(state, event)
+        state = robot.start_round(state) if isinstance(event, int) else robot.observe(state, Step(*event))
     with _states_lock:
         known[key] = state
         known.move_to_end(key)
