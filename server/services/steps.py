@@ -96,7 +96,10 @@ _COMPLETE = update(_STEPS).where(
 def _floats(values: FloatArray | None) -> list[float | None] | None:
     if values is None:
         return None
-    return [float(v) if np.isfinite(v) else None for v in np.asarray(values, dtype=float)]
+    array = np.asarray(values, dtype=float)
+    return [
+        v if finite else None for v, finite in zip(array.tolist(), np.isfinite(array).tolist(), strict=True)
+    ]
 
 
 def counts_of(plan: BlockPlan, state: int) -> list[int]:
