@@ -61,7 +61,9 @@ class Connection:
         except BaseException:
             sock.close()
             raise
-        self._host = f"{host}:{port}".encode("ascii")
+        self._host = (f"[{host}]:{port}" if ":" in host else f"{host}:{port}").encode(
+            "ascii"
+        )  # an IPv6 literal in []
         self._parser = httptools.HttpResponseParser(self)
         self._body: list[bytes] = []
         self._complete = False

@@ -18,9 +18,10 @@ from server.bots.client import Connection, ProtocolError
 
 
 @contextmanager
-def peer(answers: list[bytes]) -> Iterator[tuple[int, list[bytes]]]:
+def peer(answers: list[bytes], host: str = "127.0.0.1") -> Iterator[tuple[int, list[bytes]]]:
     """A server on a free loopback port accepting one connection; yields its port and the requests read."""
-    listener = socket.create_server(("127.0.0.1", 0))
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    listener = socket.create_server((host, 0), family=family)
     requests: list[bytes] = []
 
     def serve() -> None:
@@ -105,3 +106,11 @@ def test_a_line_break_in_a_header_is_refused_before_anything_is_sent():
             connection.exchange("GET", "/", headers={"X-A": "1\r\nX-B: 2"})
         connection.close()
     assert requests == []
+
+
+def test_an_ipv6_literal_is_bracketed_in_the_host_header():
+    with peer([b"HTTP/1.1 204 No Content\r\n\r\n"], host="::1") as (port, requests):
+        connection = Connection("::1", port)
+        assert connection.exchange("GET", "/") == (204, b"")
+        connection.close()
+    assert f"\r\nHost: [::1]:{port}\r\n".encode() in requests[0]
