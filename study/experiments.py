@@ -54,7 +54,7 @@ from study.game import ICPLGame
 from study.interaction import InteractionResult, fraction_of_baseline_gap, fraction_of_optimal, interact
 from study.pedagogy import DEFAULT_LOOKAHEAD, PragPedSolution, check_pedagogic_model
 from study.planning import optimal_return
-from study.robots.maxent import MaxEntFits
+from study.robots.maxent import MaxEntFitStore
 from study.robots.registry import HUMANS, ROBOTS, make_human, make_robot
 
 INF = float("inf")
@@ -634,14 +634,17 @@ SHARED_CACHES = ("solution", "fits")
 """The parameters ``shared_parameters`` builds: caches that change no result, only the time it takes."""
 
 
-def shared_parameters(game: ICPLGame, settings: Settings, robot_beta: float) -> dict[str, Any]:
+def shared_parameters(
+    game: ICPLGame, settings: Settings, robot_beta: float, fit_store: MaxEntFitStore | None = None
+) -> dict[str, Any]:
     """What the players of one configuration share at one robot ``β``: the ``solution`` and MaxEnt's ``fits``.
 
     The Prag-Ped robot and the pedagogic human reason with the same pragmatic-pedagogic solution
-    (built for the robots' ``β`` and the run's ``pedagogic_model``); the MaxEnt robots of the
-    configuration's games share their fits (with the factory's defaults). Both are caches of pure
-    functions of the game, so sharing them across the games of a configuration only saves time.
-    Each is built only when a robot or human takes it.
+    (built for the robots' ``β`` and the run's ``pedagogic_model``); the MaxEnt robots share their
+    fits (with the factory's defaults) through ``fit_store``, with every game of the same structure
+    the store has served (a new store when none is given). Both are caches of pure functions of
+    what the players read of the game, so sharing them only saves time. Each is built only when
+    a robot or human takes it.
     """
     takers = [ROBOTS[r] for r in settings.robots] + [HUMANS[h] for h in settings.humans]
     taken = {name for f in takers for name in inspect.signature(f).parameters}
@@ -650,7 +653,7 @@ def shared_parameters(game: ICPLGame, settings: Settings, robot_beta: float) -> 
         lookahead, model = settings.pragped_lookahead, settings.pedagogic_model
         shared["solution"] = PragPedSolution(game, robot_beta, lookahead, model)
     if "fits" in taken:
-        shared["fits"] = MaxEntFits(game)
+        shared["fits"] = (MaxEntFitStore() if fit_store is None else fit_store).fits(game)
     return shared
 
 
@@ -817,19 +820,24 @@ def _rows(
     return rows
 
 
-def run_configuration(settings: Settings, index: int, config: Any) -> ConfigurationResult:
+def run_configuration(
+    settings: Settings, index: int, config: Any, fit_store: MaxEntFitStore | None = None
+) -> ConfigurationResult:
     """Play every robot x human x ``β`` x robot ``β`` x ``λ`` game of configuration ``index``.
 
     Each game lasts ``rounds`` rounds, numbered from 1. A robot that takes neither ``β`` nor
     anything else that differs between robot ``β`` values (MaxEnt), paired with a human that does
     not model the robot, plays the same game at every robot ``β``: it is played once and its rows
     repeated. Under the ``baseline`` metric the always-wait robot plays every human too. The
-    result depends only on ``settings``, ``index`` and ``config``.
+    MaxEnt robots' fits come from ``fit_store`` (``shared_parameters``): one store kept across
+    the configurations a process plays fits each round sequence once for all of them. The
+    result depends only on ``settings``, ``index`` and ``config``, whatever the store holds.
     """
     domain = get_domain(settings.domain)
     game = domain.build(config, domain.presets[settings.preset])
     theta = domain.true_hypothesis(config)
     played: dict[tuple[Any, ...], InteractionResult] = {}
+    fit_store = MaxEntFitStore() if fit_store is None else fit_store
 
     def play(
         robot_name: str,
@@ -857,9 +865,10 @@ def run_configuration(settings: Settings, index: int, config: Any) -> Configurat
         return played[key]
 
     rows: list[GameRow] = []
+    by_robot_beta = {b: shared_parameters(game, settings, b, fit_store) for b in settings.robot_betas}
     for human_name, beta in itertools.product(settings.humans, settings.betas):
         for robot_beta in settings.robot_betas:
-            shared = shared_parameters(game, settings, robot_beta)
+            shared = by_robot_beta[robot_beta]
             human_kwargs = human_parameters(human_name, settings, robot_beta, shared)
             baseline = None
             if settings.metric == "baseline":

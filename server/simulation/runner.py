@@ -18,6 +18,7 @@ from contextlib import AbstractContextManager, contextmanager
 from typing import Any
 
 from study.experiments import ConfigurationResult, Settings, run_configuration
+from study.robots.maxent import MaxEntFitStore
 
 LOCAL = "local:"
 """``--cluster local:N`` starts a Dask ``LocalCluster`` of N single-threaded worker processes."""
@@ -96,8 +97,21 @@ def where(workers: int, cluster: str | None) -> str:
     return f"the Dask cluster at {cluster}"
 
 
+_stores: dict[Settings, MaxEntFitStore] = {}
+"""The MaxEnt fit store of the run this process is playing configurations of (one run at a time)."""
+
+
 def _play(settings: Settings, index: int, config: Any) -> ConfigurationResult:
-    return run_configuration(settings, index, config)
+    """Play one configuration in a worker process, with the store the run's earlier ones filled.
+
+    A worker (a pool's process or a Dask worker) keeps the store of the last run it served only,
+    so a long-lived Dask worker holds one run's fits, not every run's.
+    """
+    store = _stores.get(settings)
+    if store is None:
+        _stores.clear()
+        store = _stores[settings] = MaxEntFitStore()
+    return run_configuration(settings, index, config, store)
 
 
 def run_all(
@@ -118,8 +132,9 @@ def run_all(
         raise ValueError(f"workers must be at least 1, got {workers}")
     results: list[ConfigurationResult] = []
     if cluster is None and (workers == 1 or len(configs) == 1):
+        store = MaxEntFitStore()
         for index, config in enumerate(configs):
-            results.append(_play(settings, index, config))
+            results.append(run_configuration(settings, index, config, store))
             if on_done is not None:
                 on_done(len(results))
         return tuple(results)

@@ -43,6 +43,7 @@ is ill-conditioned, and plain ascent with ``η = 0.1`` was still 5e-4 short of t
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -161,6 +162,11 @@ class DemonstrationStatistics:
     sources: FloatArray
     n_rounds: int
 
+    @cached_property
+    def key(self) -> bytes:
+        """The statistics as bytes: rounds with the same key have the same objective, hence the same fit."""
+        return self.counts.tobytes() + self.sources.tobytes() + self.n_rounds.to_bytes(8, "little")
+
 
 def demonstration_statistics(game: ICPLGame, rounds: Sequence[Demonstration]) -> DemonstrationStatistics:
     """Empirical feature counts and forward-pass sources of the observed rounds; empty rounds are skipped."""
@@ -254,20 +260,40 @@ def check_parameters(iterations: int, l2: float) -> None:
         raise ValueError(f"l2 must be finite and non-negative, got {l2}")
 
 
+def structure_key(game: ICPLGame) -> bytes:
+    """A digest of all that MaxEnt reads of a game; games with the same digest are one game to it.
+
+    MaxEnt reads ``T``, ``reward_features``, the action sets, the terminal states, the horizon
+    and ``γ``, never the rewards (``R_task``, ``R_robot``, ``R_human``) nor the initial state
+    (each round's first state is in its statistics). So the configurations of one layout, which
+    differ only in their rewards, are the same game to MaxEnt: the same rounds give them the same
+    fit and the same plan, to the bit.
+    """
+    digest = hashlib.sha256()
+    arrays = (game.T, game.reward_features, game.available_robot, game.available_human, game.terminal)
+    for array in arrays:
+        data = np.ascontiguousarray(array)
+        digest.update(f"{data.dtype.str}{data.shape};".encode())
+        digest.update(data.tobytes())
+    digest.update(f"{game.horizon};{game.gamma!r}".encode())
+    return digest.digest()
+
+
 @dataclass(frozen=True, eq=False)
 class MaxEntFits:
-    """The weights fitted to sequences of observed rounds and the plans for them, memoised.
+    """The weights fitted to observed rounds and the plans for them, memoised.
 
-    A fit is a function of the game, ``iterations``, ``l2`` and the rounds alone (``maximise``
-    starts from zero), so the MaxEnt learners of one game may share one ``MaxEntFits``: games of
-    a configuration that observe the same rounds then fit them once, and a server that replays
-    the same steps refits nothing.
+    A fit is a function of the game's ``structure_key``, ``iterations``, ``l2`` and the rounds'
+    ``DemonstrationStatistics`` alone (``maximise`` starts from zero), and a plan of the structure
+    and the weights alone, so the MaxEnt learners of every game with the structure of ``game``
+    may share one ``MaxEntFits``: games that observe rounds with the same statistics then fit
+    them once, and a server that replays the same steps refits nothing.
     """
 
     game: ICPLGame
     iterations: int = 100
     l2: float = 0.1
-    _weights: dict[tuple[tuple[Step, ...], ...], FloatArray] = field(default_factory=dict, repr=False)
+    _weights: dict[bytes, FloatArray] = field(default_factory=dict, repr=False)
     _plans: dict[bytes, tuple[FloatArray, FloatArray]] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
@@ -278,18 +304,23 @@ class MaxEntFits:
         """``phi[s, a_r, a_h, f]``, the expected features of every joint action."""
         return expected_features(self.game)
 
+    @cached_property
+    def structure(self) -> bytes:
+        """``structure_key(game)``: the games these fits serve."""
+        return structure_key(self.game)
+
     def reward(self, weights: FloatArray) -> FloatArray:
         """The learned expected reward ``Σ_s' T f = phi · w`` as ``[s, a_r, a_h]``."""
         return np.asarray(self.phi @ weights)
 
     def weights(self, rounds: Sequence[Demonstration]) -> FloatArray:
         """``fit_weights`` of ``rounds``, read-only."""
-        key = tuple(tuple(steps) for steps in rounds)
-        weights = self._weights.get(key)
+        stats = demonstration_statistics(self.game, rounds)
+        weights = self._weights.get(stats.key)
         if weights is None:
-            weights = fit_weights(self.game, rounds, iterations=self.iterations, l2=self.l2)
+            weights = maximise(self.game, stats, iterations=self.iterations, l2=self.l2)
             weights.setflags(write=False)
-            self._weights[key] = weights
+            self._weights[stats.key] = weights
         return weights
 
     def plan(self, weights: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -304,6 +335,27 @@ class MaxEntFits:
             )
             self._plans[key] = plan
         return plan
+
+
+@dataclass(frozen=True, eq=False)
+class MaxEntFitStore:
+    """One ``MaxEntFits`` per game structure (``structure_key``), ``iterations`` and ``l2``.
+
+    A simulation keeps one store for the configurations it plays in one process: their games
+    share a structure when they share a layout, so a round sequence that two configurations'
+    MaxEnt robots both observe is fitted once.
+    """
+
+    _fits: dict[tuple[bytes, int, float], MaxEntFits] = field(default_factory=dict, repr=False)
+
+    def fits(self, game: ICPLGame, *, iterations: int = 100, l2: float = 0.1) -> MaxEntFits:
+        """The fits serving ``game`` with these settings: a stored one if its structure is the same."""
+        check_parameters(iterations, l2)
+        key = (structure_key(game), iterations, l2)
+        fits = self._fits.get(key)
+        if fits is None:
+            fits = self._fits[key] = MaxEntFits(game, iterations, l2)
+        return fits
 
 
 @dataclass(frozen=True, eq=False)
@@ -325,8 +377,8 @@ class MaxEntState:
 class MaxEntLearner:
     """The MaxEnt IRL baseline robot (§5 "Baselines"; §9.3.2, item 4).
 
-    It refits ``w`` from zero on all rounds so far whenever a round ends (memoised per sequence of
-    observed rounds, so replaying the same steps costs no refit): in ``observe`` when the
+    It refits ``w`` from zero on all rounds so far whenever a round ends (memoised per statistics
+    of the observed rounds, so replaying the same steps costs no refit): in ``observe`` when the
     step reaches a terminal state or the horizon, or in ``start_round`` when the previous round
     was cut short (its observed prefix then counts as such). Within a round the weights are
     fixed, so a decision costs two backward passes and replaying the observed steps refits
@@ -345,6 +397,8 @@ class MaxEntLearner:
             as ``1/N`` with the rounds observed.
         seed: seeds the tie-breaking among equally scored actions.
         name: how the robot is labelled in results.
+        fits: the memo of fits and plans, a new one by default; one shared with the robots of
+            games of the same ``structure_key`` (``MaxEntFitStore``) changes only the time taken.
     """
 
     game: ICPLGame
@@ -361,7 +415,9 @@ class MaxEntLearner:
         expected_features(self.game)
         if self.fits is None:
             object.__setattr__(self, "fits", MaxEntFits(self.game, self.iterations, self.l2))
-        elif (self.fits.game, self.fits.iterations, self.fits.l2) != (self.game, self.iterations, self.l2):
+        elif (self.fits.iterations, self.fits.l2) != (self.iterations, self.l2) or (
+            self.fits.game is not self.game and self.fits.structure != structure_key(self.game)
+        ):
             raise ValueError("the given fits were made for another game, iterations or l2")
 
     @property
@@ -458,5 +514,5 @@ def maxent(
     seed: int = 0,
     fits: MaxEntFits | None = None,
 ) -> MaxEntLearner:
-    """The MaxEnt IRL baseline robot; pass the ``fits`` of another MaxEnt robot of the game to share them."""
+    """The MaxEnt IRL baseline robot; ``fits`` of a game of the same ``structure_key`` may be shared."""
     return MaxEntLearner(game, iterations, l2, seed, "MaxEnt", fits)

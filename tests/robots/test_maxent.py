@@ -23,6 +23,7 @@ from study.robots.bayesian import bal
 from study.robots.maxent import (
     DemonstrationStatistics,
     MaxEntFits,
+    MaxEntFitStore,
     demonstration_statistics,
     expected_features,
     fit_weights,
@@ -30,6 +31,7 @@ from study.robots.maxent import (
     maximise,
     objective,
     soft_backward,
+    structure_key,
     visitation,
 )
 from study.robots.registry import make_robot
@@ -441,9 +443,70 @@ def test_fits_of_another_game_or_setting_are_refused():
     with pytest.raises(ValueError, match="another game, iterations or l2"):
         maxent(game, iterations=30, fits=MaxEntFits(game, iterations=31))
     with pytest.raises(ValueError, match="another game, iterations or l2"):
-        maxent(game, fits=MaxEntFits(small_game()))
+        maxent(game, fits=MaxEntFits(small_game(horizon=7)))
+    with pytest.raises(ValueError, match="another game, iterations or l2"):
+        maxent(game, fits=MaxEntFits(small_game(contested="human")))
     with pytest.raises(ValueError, match="l2"):
         MaxEntFits(game, l2=-1.0)
+    with pytest.raises(ValueError, match="iterations"):
+        MaxEntFitStore().fits(game, iterations=0)
+
+
+def rewards_changed(game, seed):
+    """A game of ``game``'s layout with other values and another initial state: what MaxEnt never reads."""
+    rng = np.random.default_rng(seed)
+    human, robot = tuple(rng.uniform(0, 10, 3)), tuple(rng.uniform(0, 10, 3))
+    config = DeclutterConfig(human, robot, (1, 1, 1), distinct_permutations(human))
+    other = declutter_game(config, preset=dataclasses.replace(PRESETS["paper"], horizon=game.horizon))
+    start = int(rng.choice(np.flatnonzero(~other.terminal)))
+    return dataclasses.replace(other, initial_state=start)
+
+
+def test_the_structure_key_reads_what_maxent_reads_and_nothing_else():
+    game = small_game()
+    assert structure_key(rewards_changed(game, 1)) == structure_key(game)
+    for other in (
+        small_game(horizon=7),
+        small_game(contested="human"),
+        dataclasses.replace(game, gamma=0.9),
+        dataclasses.replace(game, reward_features=game.reward_features * 2),
+        dataclasses.replace(game, terminal=np.zeros_like(game.terminal)),
+    ):
+        assert structure_key(other) != structure_key(game)
+
+
+def test_games_that_differ_only_in_rewards_share_fits_and_play_as_with_their_own():
+    """The configurations of one layout are one game to MaxEnt: shared fits change no decision."""
+    game = small_game()
+    store = MaxEntFitStore()
+    shared = store.fits(game, iterations=30)
+    for seed in range(3):
+        other = rewards_changed(game, seed)
+        assert not np.array_equal(other.R_human, game.R_human)
+        assert store.fits(other, iterations=30) is shared
+        human = random_human(other)
+        alone, played_alone = play(maxent(other, seed=seed, iterations=30), other, human, rounds=3, seed=seed)
+        together = maxent(other, seed=seed, iterations=30, fits=shared)
+        final, played = play(together, other, human, rounds=3, seed=seed)
+        assert [[(s, d.action) for s, d, _ in steps] for steps in played] == [
+            [(s, d.action) for s, d, _ in steps] for steps in played_alone
+        ]
+        assert np.array_equal(final.weights, alone.weights)
+    assert store.fits(game, iterations=31) is not shared
+    assert store.fits(small_game(horizon=7), iterations=30) is not shared
+
+
+def test_rounds_with_the_same_statistics_are_fitted_once():
+    """A fit is a function of the rounds' statistics: two orders of the same rounds fit once."""
+    game = small_game()
+    fits = MaxEntFits(game, iterations=30)
+    _, played = play(maxent(game, iterations=30), game, random_human(game), rounds=2, seed=4)
+    rounds = [tuple(step for step, _, _ in steps) for steps in played]
+    assert rounds[0] != rounds[1]
+    first = fits.weights(rounds)
+    assert fits.weights(rounds[::-1]) is first
+    assert len(fits._weights) == 1
+    assert np.array_equal(first, fit_weights(game, rounds[::-1], iterations=30, l2=0.1))
 
 
 def test_the_robot_never_reads_the_reward_decomposition():

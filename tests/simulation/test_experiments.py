@@ -32,6 +32,7 @@ from study.experiments import (
 from study.humans import optimistic_human
 from study.interaction import fraction_of_optimal, interact
 from study.robots.bayesian import baisl, bal
+from study.robots.maxent import MaxEntFitStore
 from study.robots.registry import HUMANS, ROBOTS, make_robot
 
 
@@ -207,6 +208,31 @@ def test_a_game_does_not_depend_on_the_other_games_of_its_configuration():
     both = run_configuration(settings, 0, config)
     alone = run_configuration(dataclasses.replace(settings, robots=("bal",)), 0, config)
     assert alone.rows == tuple(r for r in both.rows if r.robot == "bal")
+
+
+def test_a_game_does_not_depend_on_the_games_of_other_humans_that_share_its_solution():
+    """Prag-Ped's solution is shared by every human and ``β`` of a configuration: a cache, no more."""
+    settings = small("figures2-3", rounds=3, robots=("pragped",), humans=("optimistic", "pedagogic"))
+    config = configurations(settings)[1]
+    both = run_configuration(settings, 1, config)
+    for human in settings.humans:
+        for beta in settings.betas:
+            alone = run_configuration(
+                dataclasses.replace(settings, humans=(human,), betas=(beta,)), 1, config
+            )
+            assert alone.rows == tuple(r for r in both.rows if (r.human, r.beta) == (human, beta))
+
+
+def test_a_fit_store_kept_across_configurations_changes_no_result():
+    """One store serves every configuration of a layout (MaxEnt never reads rewards): it only saves time."""
+    settings = small("figures2-3", rounds=3, robots=("maxent",), configs=4)
+    store = MaxEntFitStore()
+    kept = [run_configuration(settings, i, c, store) for i, c in enumerate(configurations(settings))]
+    fresh = [run_configuration(settings, i, c) for i, c in enumerate(configurations(settings))]
+    assert kept == fresh
+    (fits,) = store._fits.values()
+    observed = {row.config for result in kept for row in result.rows}
+    assert observed == {0, 1, 2, 3} and len(fits._weights) > 0
 
 
 def test_summarize_gives_mean_and_standard_error_per_round():
