@@ -45,31 +45,46 @@ COMMANDS: tuple[str, ...] = (
     "server.commands.report",
     "server.commands.check_study",
 )
-"""Dotted module names of the subcommands, in the order ``--help`` lists them."""
+"""Dotted module names of the subcommands, in the order ``--help`` lists them.
+
+A subcommand ``NAME`` lives in ``server.commands.<NAME with - as _>`` (``check-study``:
+``server.commands.check_study``)."""
 
 
 def _load(name: str) -> ModuleType:
     return importlib.import_module(name)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``icpl`` argument parser with every subcommand."""
+def command_module(command: str) -> str | None:
+    """The module of the subcommand called ``command``, or ``None`` if there is none."""
+    module = f"server.commands.{command.replace('-', '_')}"
+    return module if module in COMMANDS and "_" not in command else None
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``icpl`` argument parser: with every subcommand, or only with ``command``'s if it is one.
+
+    Each subcommand's module imports what it needs (the web server, the database, plotting), so
+    importing them all costs about two seconds of CPU; a run of one command imports only its own.
+    """
     parser = argparse.ArgumentParser(
         prog="icpl",
         description="Interactive Contribution Preference Learning: simulations and the study server.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module_name in COMMANDS:
+    only = None if command is None else command_module(command)
+    for module_name in COMMANDS if only is None else (only,):
         module = _load(module_name)
-        command = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
-        module.add_arguments(command)
-        command.set_defaults(run=module.run)
+        subparser = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
+        module.add_arguments(subparser)
+        subparser.set_defaults(run=module.run)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``icpl``; returns the process exit code."""
-    args = build_parser().parse_args(argv)
+    words = sys.argv[1:] if argv is None else argv
+    args = build_parser(words[0] if words else None).parse_args(words)
     private_files()
     code: int = args.run(args)
     return code

@@ -24,7 +24,6 @@ from datetime import UTC, datetime
 from typing import Any, TypeVar
 
 from server.simulation.figures import write_figures
-from server.simulation.inputs import read_config_file, read_study
 from server.simulation.outputs import final_round_table, paired_table, write_results
 from server.simulation.progress import ProgressBar, format_duration
 from server.simulation.runner import ClusterError, check_cluster, run_all, where
@@ -263,11 +262,15 @@ def plan(args: argparse.Namespace) -> Plan:
         if args.config_file is not None:
             if "configs" in overrides or args.study is not None:
                 raise OptionError("give --config-file alone, without --configs or --study")
+            from server.simulation.inputs import read_config_file  # with the study loader, only when used
+
             domain = get_domain(overrides.get("domain", experiment.domain))
             overrides["given"] = read_config_file(pathlib.Path(args.config_file), domain)
         if args.study is not None:
             if "counts" in overrides or overrides.get("domain", "declutter") != "declutter":
                 raise OptionError("--study sets the decluttering layout; give no --counts or --domain")
+            from server.simulation.inputs import read_study  # the server's study loader, only when used
+
             task = read_study(pathlib.Path(args.study), overrides.pop("configs", 100), seed)
             overrides["given"] = task.configurations
             overrides.setdefault("rounds", task.rounds)
