@@ -14,7 +14,7 @@ into ``simulate_grid_side_by_side.md``, saying whether the two runs' result tabl
 byte for byte.
 
 Run: ``python benchmarks/simulate_grid.py [--robots LIST] [--workers W] [--preset P] [--no-per-robot]
-[--cluster ADDRESS] [--baseline TREE [--repeat N]]``
+[--cluster ADDRESS] [--baseline TREE [--repeat N] [--robot-betas LIST] [--out FILE]]``
 """
 
 from __future__ import annotations
@@ -92,7 +92,7 @@ def _commit(tree: pathlib.Path) -> str:
 def side_by_side(args: argparse.Namespace, robots: tuple[str, ...]) -> None:
     """The whole grid with ``args.baseline``'s code and this checkout's, alternating ``args.repeat`` times."""
     baseline = pathlib.Path(args.baseline).resolve()
-    out = OUT.with_name("simulate_grid_side_by_side.md")
+    out = pathlib.Path(args.out) if args.out else OUT.with_name("simulate_grid_side_by_side.md")
     lines = [
         "# Full Figure 2 + Figure 3 grid side by side: another checkout's code (before), this one's (after)",
         "",
@@ -138,6 +138,9 @@ def main() -> None:
     parser.add_argument("--baseline", help="another checkout whose code runs the grid beside this one's")
     parser.add_argument("--repeat", type=int, default=1, help="with --baseline: runs of each, alternating")
     parser.add_argument("--robot-betas", help="with --baseline: robot β to sweep (default: the experiment's)")
+    parser.add_argument(
+        "--out", help="with --baseline: the results file (default: simulate_grid_side_by_side.md)"
+    )
     args = parser.parse_args()
     experiment = get_experiment("figures2-3")
     wanted = experiment.robots if args.robots is None else tuple(args.robots.split(","))
