@@ -38,13 +38,15 @@ Readings of the open points (see ``docs/science.md``):
   vectorised over states. ``lookahead=None`` is exact; ``benchmarks/pragped_lookahead.py`` measures
   what a finite lookahead changes.
 
-How it is computed. The recursion's arrays are laid out ``[θ, a_h, a_r, s, n]``, ``n`` indexing
-nodes (or steps), so that every sum and maximum over actions and hypotheses runs over whole rows.
-The backup splits in two: the human's response ``Σ_{a_h} π_h Q`` to a continuation ``V(s', ·)``
-does not depend on the robot's belief (the belief reaches it only through ``V``), while the robot's
-best response and the node's value do. Beliefs whose rest of the round has the same values, and the
-nodes of later steps that meet them again, share one human response (``_human_responses``), so
-most steps of a batched backward pass are only the robot's half.
+How it is computed. The batched arrays are laid out ``[n, θ, a_h, a_r, s]``, ``n`` indexing nodes
+(or steps), so that each node's block is contiguous and every sum and maximum over actions and
+hypotheses runs over whole rows of states. The backup splits in two: the human's response
+``Σ_{a_h} π_h Q`` to a continuation ``V(s', ·)`` does not depend on the robot's belief (the belief
+reaches it only through ``V``), while the robot's best response and the node's value do. Beliefs
+whose rest of the round has the same values, and the nodes of later steps that meet them again,
+share one human response (``_ResponseMemo``), so most steps of a batched backward pass are only
+the robot's half. The availability masks enter as additive ``0`` / ``-inf`` arrays, so that no
+reduction needs a ``where``.
 """
 
 from __future__ import annotations
@@ -55,8 +57,8 @@ from functools import cached_property
 import numpy as np
 
 from study.birl import check_beta
-from study.choice import TIE_TOLERANCE, boltzmann
-from study.game import FloatArray, ICPLGame
+from study.choice import TIE_TOLERANCE
+from study.game import BoolArray, FloatArray, ICPLGame
 from study.planning import backward_induction
 
 DEFAULT_LOOKAHEAD = 1
@@ -86,56 +88,99 @@ class PedagogicNode:
     value: FloatArray
 
 
+@dataclass(frozen=True, eq=False)
+class Availability:
+    """Which actions each state offers, in the shapes the batched arrays ``[n, θ, a_h, a_r, s]`` need.
+
+    Attributes:
+        robot: ``[a_r, s]``, true where the robot action is available.
+        robot_blocked: ``[a_r, s]``, ``0`` where available and ``-inf`` where not.
+        human: ``[a_h, 1, s]``, ``1.0`` where the human action is available and ``0.0`` where not.
+        human_blocked: ``[a_h, 1, s]``, ``0`` where available and ``-inf`` where not.
+    """
+
+    robot: BoolArray
+    robot_blocked: FloatArray
+    human: FloatArray
+    human_blocked: FloatArray
+
+    @classmethod
+    def of(cls, available_robot: BoolArray, available_human: BoolArray) -> Availability:
+        """From ``available_robot[a_r, s]`` and ``available_human[a_h, s]``."""
+        human = available_human[:, None, :]
+        blocked = np.where(available_robot, 0.0, -np.inf)
+        return cls(available_robot, blocked, human.astype(float), np.where(human, 0.0, -np.inf))
+
+    def at(self, s: int) -> Availability:
+        """The masks of the single state ``s`` (a last axis of length one)."""
+        one = slice(s, s + 1)
+        return Availability(
+            self.robot[:, one], self.robot_blocked[:, one], self.human[..., one], self.human_blocked[..., one]
+        )
+
+
 def robot_marginal(Q: FloatArray, available_robot: np.ndarray) -> FloatArray:
-    """``mean_{a_r} Q[θ, a_h, a_r, s, n]`` over the robot actions available in ``s``, keeping ``a_r``.
+    """``mean_{a_r} Q[n, θ, a_h, a_r, s]`` over the robot actions available in ``s``, keeping ``a_r``.
 
     ``available_robot[a_r, s]`` says which robot actions are available in each state.
     """
-    mask = available_robot[None, None, :, :, None]
-    total = np.where(mask, Q, 0.0).sum(axis=2, keepdims=True)
-    return np.asarray(total / mask.sum(axis=2, keepdims=True))
+    total = np.where(available_robot, Q, 0.0).sum(axis=3, keepdims=True)
+    return np.asarray(total / available_robot.sum(axis=0, keepdims=True))
+
+
+def _boltzmann_weights(
+    Q: FloatArray, available: Availability, beta: float, model: str
+) -> tuple[FloatArray, FloatArray]:
+    """The unnormalised pedagogic policy ``exp(β (values − max))`` over ``a_h`` and its sum over ``a_h``.
+
+    ``values`` is ``Q[n, θ, a_h, a_r, s]`` (``"conditioned"``) or its mean over the available
+    robot actions (``"marginal"``, ``a_r`` of length one); unavailable human actions weigh 0.
+    ``Q`` must be finite everywhere, as it is when built from a game's (finite) arrays.
+    """
+    values = Q if model == "conditioned" else robot_marginal(Q, available.robot)
+    weights = values - (values + available.human_blocked).max(axis=2, keepdims=True)
+    # Unavailable actions: exp(0), then weight 0 (exp of -inf would leave numpy's vector loop).
+    weights *= beta * available.human
+    np.exp(weights, out=weights)
+    weights *= available.human
+    return weights, weights.sum(axis=2, keepdims=True)
 
 
 def human_policy(
     Q: FloatArray, available_robot: np.ndarray, available_human: np.ndarray, beta: float, model: str
 ) -> FloatArray:
-    """The human model ``π_h[θ, a_h, a_r, s, n]`` of a ``pedagogic_model`` reading of ``Q`` (same axes).
+    """The human model ``π_h[n, θ, a_h, a_r, s]`` of a ``pedagogic_model`` reading of ``Q`` (same axes).
 
     ``"conditioned"``: ``∝ exp(β Q(s, a_r, a_h))`` for each robot action. ``"marginal"``:
     ``∝ exp(β mean_{a_r} Q(s, a_r, a_h))``, the same for every robot action. ``available_*[a, s]``.
     """
-    values = Q if model == "conditioned" else robot_marginal(Q, available_robot)
-    policy = boltzmann(values, available_human[None, :, None, :, None], beta, axis=1)
-    return np.asarray(np.broadcast_to(policy, Q.shape))
+    weights, total = _boltzmann_weights(Q, Availability.of(available_robot, available_human), beta, model)
+    return np.asarray(np.broadcast_to(weights / total, Q.shape))
 
 
-def _human_response(
-    Q: FloatArray, available_robot: np.ndarray, available_human: np.ndarray, beta: float, model: str
-) -> tuple[FloatArray, FloatArray]:
-    """The pedagogic policy and what it expects, ``Σ_{a_h} π_h Q``, from ``Q[θ, a_h, a_r, s, n]``.
+def _human_response(Q: FloatArray, available: Availability, beta: float, model: str) -> FloatArray:
+    """What the pedagogic human expects, ``Σ_{a_h} π_h Q[n, θ, a_r, s]``, from ``Q[n, θ, a_h, a_r, s]``.
 
-    Returns ``policy[θ, a_h, a_r, s, n]`` (``human_policy``) and ``expected[θ, a_r, s, n]``; the
-    robot's belief enters only through ``Q``.
+    The robot's belief enters only through ``Q``.
     """
-    policy = human_policy(Q, available_robot, available_human, beta, model)
-    return policy, (policy * Q).sum(axis=1)
+    weights, total = _boltzmann_weights(Q, available, beta, model)
+    return np.asarray((weights * Q).sum(axis=2) / total[:, :, 0])
 
 
 def _robot_response(
-    expected: FloatArray, belief: FloatArray, available_robot: np.ndarray
+    expected: FloatArray, belief: FloatArray, robot_blocked: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
     """The robot's scores ``Σ_θ b(θ) Σ_{a_h} π_h Q`` and the value of its best response ``π_r*``.
 
-    ``expected[θ, a_r, s, n]`` comes from ``_human_response``, ``belief[θ, n]`` is each node's
-    belief and ``available_robot[a_r, s]`` the robot's actions. The best response is uniform over
-    tied best actions, so the value is a deterministic function of the node. Returns
-    ``scores[a_r, s, n]`` (``-inf`` where unavailable) and ``value[θ, s, n]``.
+    ``expected[n, θ, a_r, s]`` comes from ``_human_response``, ``belief[n, θ]`` is each node's
+    belief and ``robot_blocked[a_r, s]`` is ``-inf`` where a robot action is unavailable. The best
+    response is uniform over tied best actions, so the value is a deterministic function of the
+    node. Returns ``scores[n, a_r, s]`` (``-inf`` where unavailable) and ``value[n, θ, s]``.
     """
-    blocked = np.where(available_robot, 0.0, -np.inf)[:, :, None]
-    scores = np.einsum("qn,qasn->asn", belief, expected) + blocked
-    best = scores >= scores.max(axis=0) - TIE_TOLERANCE
-    weights = best / best.sum(axis=0)
-    return scores, np.einsum("asn,qasn->qsn", weights, expected)
+    scores = np.einsum("nq,nqas->nas", belief, expected) + robot_blocked
+    best = scores >= scores.max(axis=1, keepdims=True) - TIE_TOLERANCE
+    weights = best / best.sum(axis=1, keepdims=True)
+    return scores, np.einsum("nas,nqas->nqs", weights, expected)
 
 
 def check_pedagogic_model(model: str) -> None:
@@ -158,16 +203,61 @@ def literal_likelihood(game: ICPLGame, beta: float, model: str) -> FloatArray:
         ]
     )
     Q = np.where(np.isfinite(Q), Q, 0.0)  # unavailable joint actions: never taken, any finite value
-    # [θ, t, s, a_r, a_h] <-> [θ, a_h, a_r, s, t], the recursion's layout with the steps as its nodes.
-    policy = human_policy(
-        Q.transpose(0, 4, 3, 2, 1), game.available_robot.T, game.available_human.T, beta, model
-    )
-    return np.ascontiguousarray(policy.transpose(0, 4, 3, 2, 1))
+    # [θ, t, s, a_r, a_h] <-> [t, θ, a_h, a_r, s], the batched layout with the steps as its nodes.
+    axes = (1, 0, 4, 3, 2)
+    policy = human_policy(Q.transpose(axes), game.available_robot.T, game.available_human.T, beta, model)
+    return np.ascontiguousarray(policy.transpose(axes))
 
 
 def belief_key(belief: FloatArray) -> bytes:
     """A hashable key under which equal beliefs meet as one node."""
     return np.round(belief, BELIEF_KEY_DECIMALS).tobytes()
+
+
+class _ResponseMemo:
+    """The human's response ``Σ_{a_h} π_h Q`` to every continuation ``V[θ, s']`` met, keyed by its bytes.
+
+    ``Q = E_T[C] + γ Σ_s' T V`` and the human's response to it depend on the continuation alone,
+    not on the step or the robot's belief, so the beliefs, steps and nodes that meet one
+    continuation (most of them, near the end of a round) share its response. The responses are
+    rows of one growing array, so that a batch of them is gathered in one indexing.
+    """
+
+    def __init__(self, solution: PragPedSolution) -> None:
+        game = solution.game
+        self._solution = solution
+        self._shape = (game.n_hypotheses, game.n_human_actions, game.n_robot_actions, game.n_states)
+        # ``E_T[C]`` as [θ, a_h, a_r, s] and ``T`` as [s', (a_h, a_r, s)]: ``V @ T`` is ``Σ_s' T V``.
+        self._reward = np.ascontiguousarray(game.expected_composite_reward.transpose(0, 3, 2, 1))
+        self._transition = np.ascontiguousarray(game.T.transpose(2, 1, 0, 3).reshape(-1, game.n_states).T)
+        self._index: dict[bytes, int] = {}
+        self._rows = np.empty((0, game.n_hypotheses, game.n_robot_actions, game.n_states))
+
+    def __call__(self, continuations: FloatArray) -> FloatArray:
+        """``Σ_{a_h} π_h Q`` as ``[n, θ, a_r, s]`` for every continuation ``V[n, θ, s']`` (C-contiguous)."""
+        keys = [row.tobytes() for row in continuations]
+        index = self._index
+        new: dict[bytes, int] = {}
+        for i, key in enumerate(keys):
+            if key not in index and key not in new:
+                new[key] = i
+        if new:
+            self._add(new, continuations[list(new.values())])
+        return self._rows[[index[key] for key in keys]]
+
+    def _add(self, keys: dict[bytes, int], continuations: FloatArray) -> None:
+        solution, game = self._solution, self._solution.game
+        Q = (continuations.reshape(-1, game.n_states) @ self._transition).reshape(len(keys), *self._shape)
+        Q *= game.gamma
+        Q += self._reward
+        expected = _human_response(Q, solution.availability, solution.beta, solution.pedagogic_model)
+        size = len(self._index)
+        if size + len(keys) > len(self._rows):
+            grown = np.empty((2 * (size + len(keys)), *self._rows.shape[1:]))
+            grown[:size] = self._rows[:size]
+            self._rows = grown
+        self._rows[size : size + len(keys)] = expected
+        self._index.update({key: size + j for j, key in enumerate(keys)})
 
 
 @dataclass(frozen=True, eq=False)
@@ -189,7 +279,6 @@ class PragPedSolution:
     pedagogic_model: str = "conditioned"
     _nodes: dict[tuple[int, int, bytes, int], PedagogicNode] = field(default_factory=dict, repr=False)
     _frozen: dict[tuple[int, bytes], FloatArray] = field(default_factory=dict, repr=False)
-    _responses: dict[bytes, FloatArray] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         check_beta(self.beta, allow_infinite=False)
@@ -202,6 +291,15 @@ class PragPedSolution:
     def literal_likelihood(self) -> FloatArray:
         """``L(a_h | s, a_r, θ)`` at step ``t`` as ``[θ, t, s, a_r, a_h]`` (``literal_likelihood``)."""
         return literal_likelihood(self.game, self.beta, self.pedagogic_model)
+
+    @cached_property
+    def availability(self) -> Availability:
+        """The game's action masks in the batched layout."""
+        return Availability.of(self.game.available_robot.T, self.game.available_human.T)
+
+    @cached_property
+    def _human_responses(self) -> _ResponseMemo:
+        return _ResponseMemo(self)
 
     def node(self, t: int, s: int, belief: FloatArray) -> PedagogicNode:
         """The solution at step ``t`` of a round, state ``s`` and robot belief ``b``."""
@@ -218,44 +316,46 @@ class PragPedSolution:
         if cached is not None:
             return cached
         game = self.game
-        n_theta = game.n_hypotheses
-        continuation = np.zeros((n_theta, game.n_robot_actions, game.n_human_actions))
+        continuation = np.zeros((game.n_hypotheses, game.n_robot_actions, game.n_human_actions))
         if t + 1 < game.horizon:
-            joint = list(zip(*np.nonzero(game.available_joint[s]), strict=True))
-            children = [belief] * len(joint)
-            if depth > 0:
-                literal = self.literal_likelihood[:, t, s]
-                children = [belief * literal[:, a_r, a_h] for a_r, a_h in joint]
-                children = [child / child.sum() for child in children]
-            frozen = self._solve_frozen(children, t + 1) if depth <= 1 else None
-            for i, ((a_r, a_h), child_belief) in enumerate(zip(joint, children, strict=True)):
-                for s_next in np.flatnonzero(game.T[s, a_r, a_h] * ~game.terminal):  # terminal: no value
-                    if frozen is None:
-                        value = self._node(t + 1, int(s_next), child_belief, depth - 1).value
-                    else:
-                        value = frozen[i][t + 1, :, s_next]
-                    continuation[:, a_r, a_h] += game.T[s, a_r, a_h, s_next] * value
+            robot, human = np.nonzero(game.available_joint[s])
+            if depth > 0:  # b'(θ) ∝ L(a_h | s, a_r, θ) b(θ) for each joint action
+                children = belief * self.literal_likelihood[:, t, s, robot, human].T
+                children /= children.sum(axis=1, keepdims=True)
+            else:
+                children = np.broadcast_to(belief, (len(robot), game.n_hypotheses))
+            if depth <= 1:
+                values = self._solve_frozen(children, t + 1)
+            else:
+                values = self._child_values(children, t + 1, game.T[s, robot, human], depth - 1)
+            # E_{s'}[V(s', b')]: terminal states have no value (zero in ``values``).
+            continuation[:, robot, human] = np.einsum("ks,kqs->qk", game.T[s, robot, human], values)
         Q = game.expected_composite_reward[:, s] + game.gamma * continuation
-        available_robot, available_human = game.available_robot[s][:, None], game.available_human[s][:, None]
-        policy, expected = _human_response(
-            Q.transpose(0, 2, 1)[..., None, None],
-            available_robot,
-            available_human,
-            self.beta,
-            self.pedagogic_model,
-        )
-        scores, value = _robot_response(expected, belief[:, None], available_robot)
+        batched = Q.transpose(0, 2, 1)[None, ..., None]  # [n, θ, a_h, a_r, s] with one node and one state
+        available = self.availability.at(s)
+        weights, total = _boltzmann_weights(batched, available, self.beta, self.pedagogic_model)
+        policy = np.broadcast_to(weights / total, batched.shape)
+        expected = np.asarray((weights * batched).sum(axis=2) / total[:, :, 0])
+        scores, value = _robot_response(expected, belief[None], available.robot_blocked)
         node = PedagogicNode(
             Q=Q,
-            policy=policy[..., 0, 0].transpose(0, 2, 1),
-            robot_scores=scores[:, 0, 0],
-            value=value[:, 0, 0],
+            policy=policy[0, ..., 0].transpose(0, 2, 1),
+            robot_scores=scores[0, :, 0],
+            value=value[0, :, 0],
         )
         self._nodes[key] = node
         return node
 
-    def _solve_frozen(self, beliefs: list[FloatArray], first: int) -> list[FloatArray]:
-        """``V[t, θ, s]`` for ``t ≥ first`` with each belief held fixed for the rest of the round.
+    def _child_values(self, children: FloatArray, t: int, transition: FloatArray, depth: int) -> FloatArray:
+        """``V[k, θ, s']`` of the nodes ``(t, s', b_k)`` that ``transition[k, s']`` reaches (else 0)."""
+        values = np.zeros((*children.shape, self.game.n_states))
+        for k, child in enumerate(children):
+            for s_next in np.flatnonzero(transition[k] * ~self.game.terminal):
+                values[k, :, s_next] = self._node(t, int(s_next), child, depth).value
+        return values
+
+    def _solve_frozen(self, beliefs: FloatArray, first: int) -> FloatArray:
+        """``V[k, θ, s]`` at step ``first``, each belief ``beliefs[k]`` held fixed for the rest of the round.
 
         Every belief not solved before from ``first`` is solved in one batched backward pass.
         """
@@ -263,45 +363,14 @@ class PragPedSolution:
         missing = {key: b for key, b in zip(keys, beliefs, strict=True) if key not in self._frozen}
         if missing:
             game = self.game
-            batch = np.stack(list(missing.values()), axis=1)
-            V = np.zeros((game.horizon + 1, game.n_hypotheses, game.n_states, len(missing)))
-            for t in range(game.horizon - 1, first - 1, -1):
-                _, V[t] = _robot_response(self._human_responses(V[t + 1]), batch, game.available_robot.T)
-                V[t][:, game.terminal] = 0.0
+            batch = np.array(list(missing.values()))
+            V = np.zeros((len(missing), game.n_hypotheses, game.n_states))
+            for _ in range(game.horizon - 1, first - 1, -1):
+                _, V = _robot_response(self._human_responses(V), batch, self.availability.robot_blocked)
+                V[:, :, game.terminal] = 0.0
             for i, key in enumerate(missing):
-                self._frozen[key] = V[..., i]
-        return [self._frozen[key] for key in keys]
-
-    def _human_responses(self, continuations: FloatArray) -> FloatArray:
-        """``Σ_{a_h} π_h Q`` as ``[θ, a_r, s, n]`` for every continuation ``V[θ, s', n]``, memoised.
-
-        ``Q = E_T[C] + γ Σ_s' T V`` and the human's response to it depend on the continuation
-        alone, not on the step or the robot's belief, so the beliefs, steps and nodes that meet one
-        continuation (most of them, near the end of a round) share its response.
-        """
-        game = self.game
-        keys = [column.tobytes() for column in continuations.transpose(2, 0, 1)]
-        new = {key: i for i, key in enumerate(keys) if key not in self._responses}
-        if new:
-            reward, transition = self._layout
-            Q = (transition @ continuations[..., list(new.values())]).reshape(
-                game.n_hypotheses, game.n_human_actions, game.n_robot_actions, game.n_states, len(new)
-            )
-            Q *= game.gamma
-            Q += reward
-            available = game.available_robot.T, game.available_human.T
-            _, expected = _human_response(Q, *available, self.beta, self.pedagogic_model)
-            for j, key in enumerate(new):
-                self._responses[key] = expected[..., j].copy()
-        return np.stack([self._responses[key] for key in keys], axis=-1)
-
-    @cached_property
-    def _layout(self) -> tuple[FloatArray, FloatArray]:
-        """``E_T[C]`` as ``[θ, a_h, a_r, s, 1]`` and ``T`` with rows ``(a_h, a_r, s)``."""
-        game = self.game
-        reward = game.expected_composite_reward.transpose(0, 3, 2, 1)[..., None]
-        transition = game.T.transpose(2, 1, 0, 3).reshape(-1, game.n_states)
-        return np.ascontiguousarray(reward), np.ascontiguousarray(transition)
+                self._frozen[key] = V[i]
+        return np.array([self._frozen[key] for key in keys])
 
     def update_log_belief(
         self, log_belief: FloatArray, t: int, step_state: int, a_r: int, a_h: int

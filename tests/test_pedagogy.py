@@ -319,10 +319,8 @@ def test_prag_ped_ties_bal_with_a_rational_pedagogic_human_only_when_it_reads_th
 def test_robot_marginal_is_the_mean_over_the_available_robot_actions():
     Q = np.arange(2 * 3 * 2, dtype=float).reshape(2, 3, 2) ** 1.5  # [s, a_r, a_h]
     available = np.array([[True, False, True], [True, True, True]])  # [s, a_r]
-    # The recursion's layout [θ, a_h, a_r, s, n], with one θ and one n.
-    mean = robot_marginal(Q.transpose(2, 1, 0)[None, ..., None], available.T)[0, :, :, :, 0].transpose(
-        2, 1, 0
-    )
+    # The batched layout [n, θ, a_h, a_r, s], with one n and one θ.
+    mean = robot_marginal(Q.transpose(2, 1, 0)[None, None], available.T)[0, 0].transpose(2, 1, 0)
     assert mean.shape == (2, 1, 2)
     assert np.allclose(mean[0, 0], (Q[0, 0] + Q[0, 2]) / 2) and np.allclose(mean[1, 0], Q[1].mean(axis=0))
 
