@@ -129,21 +129,25 @@ def robot_marginal(Q: FloatArray, available_robot: np.ndarray) -> FloatArray:
 
 
 def _boltzmann_weights(
-    Q: FloatArray, available: Availability, beta: float, model: str
+    values: FloatArray, human: FloatArray, human_blocked: FloatArray, beta: float
 ) -> tuple[FloatArray, FloatArray]:
-    """The unnormalised pedagogic policy ``exp(β (values − max))`` over ``a_h`` and its sum over ``a_h``.
+    """``exp(β (values − max))`` over the human's actions (axis 2), and its sum over them.
 
-    ``values`` is ``Q[n, θ, a_h, a_r, s]`` (``"conditioned"``) or its mean over the available
-    robot actions (``"marginal"``, ``a_r`` of length one); unavailable human actions weigh 0.
-    ``Q`` must be finite everywhere, as it is when built from a game's (finite) arrays.
+    ``human`` is ``1.0`` where a human action is available and ``0.0`` where not, ``human_blocked``
+    ``0`` and ``-inf``; both broadcast against ``values``, which must be finite everywhere (as it is
+    when built from a game's finite arrays). An unavailable action weighs 0: its exponent is set to
+    0 first, since exp of ``-inf`` would leave numpy's vector loop.
     """
-    values = Q if model == "conditioned" else robot_marginal(Q, available.robot)
-    weights = values - (values + available.human_blocked).max(axis=2, keepdims=True)
-    # Unavailable actions: exp(0), then weight 0 (exp of -inf would leave numpy's vector loop).
-    weights *= beta * available.human
+    weights = values - (values + human_blocked).max(axis=2, keepdims=True)
+    weights *= beta * human
     np.exp(weights, out=weights)
-    weights *= available.human
+    weights *= human
     return weights, weights.sum(axis=2, keepdims=True)
+
+
+def _human_values(Q: FloatArray, available: Availability, model: str) -> FloatArray:
+    """What the human model of ``model`` chooses by: ``Q[n, θ, a_h, a_r, s]`` or its mean over ``a_r``."""
+    return Q if model == "conditioned" else robot_marginal(Q, available.robot)
 
 
 def human_policy(
@@ -154,17 +158,10 @@ def human_policy(
     ``"conditioned"``: ``∝ exp(β Q(s, a_r, a_h))`` for each robot action. ``"marginal"``:
     ``∝ exp(β mean_{a_r} Q(s, a_r, a_h))``, the same for every robot action. ``available_*[a, s]``.
     """
-    weights, total = _boltzmann_weights(Q, Availability.of(available_robot, available_human), beta, model)
+    available = Availability.of(available_robot, available_human)
+    values = _human_values(Q, available, model)
+    weights, total = _boltzmann_weights(values, available.human, available.human_blocked, beta)
     return np.asarray(np.broadcast_to(weights / total, Q.shape))
-
-
-def _human_response(Q: FloatArray, available: Availability, beta: float, model: str) -> FloatArray:
-    """What the pedagogic human expects, ``Σ_{a_h} π_h Q[n, θ, a_r, s]``, from ``Q[n, θ, a_h, a_r, s]``.
-
-    The robot's belief enters only through ``Q``.
-    """
-    weights, total = _boltzmann_weights(Q, available, beta, model)
-    return np.asarray((weights * Q).sum(axis=2) / total[:, :, 0])
 
 
 def _robot_response(
@@ -172,7 +169,7 @@ def _robot_response(
 ) -> tuple[FloatArray, FloatArray]:
     """The robot's scores ``Σ_θ b(θ) Σ_{a_h} π_h Q`` and the value of its best response ``π_r*``.
 
-    ``expected[n, θ, a_r, s]`` comes from ``_human_response``, ``belief[n, θ]`` is each node's
+    ``expected[n, θ, a_r, s]`` is the human's response ``Σ_{a_h} π_h Q``, ``belief[n, θ]`` each node's
     belief and ``robot_blocked[a_r, s]`` is ``-inf`` where a robot action is unavailable. The best
     response is uniform over tied best actions, so the value is a deterministic function of the
     node. Returns ``scores[n, a_r, s]`` (``-inf`` where unavailable) and ``value[n, θ, s]``.
@@ -219,19 +216,37 @@ class _ResponseMemo:
 
     ``Q = E_T[C] + γ Σ_s' T V`` and the human's response to it depend on the continuation alone,
     not on the step or the robot's belief, so the beliefs, steps and nodes that meet one
-    continuation (most of them, near the end of a round) share its response. The responses are
-    rows of one growing array, so that a batch of them is gathered in one indexing.
+    continuation (most of them, near the end of a round) share its response.
+
+    A response is computed only for the pairs ``g = (a_r, s)`` of a robot action available in a
+    state that is not terminal, as ``Q[n, θ, a_h, g]``, in which an unavailable human action stands
+    in for an available one of its pair (the same ``T`` and ``E_T[C]``, so the same ``Q``: the
+    maximum over ``a_h`` is the one over the available actions) and then weighs 0. It is stored as
+    a row ``[θ, a_r, s]`` that is 0 elsewhere: a terminal state then has the value 0 that it must
+    have, and an unavailable robot action, which the robot never takes, a finite one. The rows are
+    one growing array, so that a batch of them is gathered in one indexing.
     """
 
     def __init__(self, solution: PragPedSolution) -> None:
         game = solution.game
         self._solution = solution
-        self._shape = (game.n_hypotheses, game.n_human_actions, game.n_robot_actions, game.n_states)
-        # ``E_T[C]`` as [θ, a_h, a_r, s] and ``T`` as [s', (a_h, a_r, s)]: ``V @ T`` is ``Σ_s' T V``.
-        self._reward = np.ascontiguousarray(game.expected_composite_reward.transpose(0, 3, 2, 1))
-        self._transition = np.ascontiguousarray(game.T.transpose(2, 1, 0, 3).reshape(-1, game.n_states).T)
+        robot, state = np.nonzero(game.available_robot.T & ~game.terminal)
+        self._pairs = robot, state
+        available = game.available_human[state]  # [g, a_h]
+        human = np.where(available, np.arange(game.n_human_actions), available.argmax(axis=1)[:, None])
+        pair = state[:, None], robot[:, None], human  # each unavailable human action's stand-in
+        # γ T as [s', (a_h, g)], so that ``V @ T`` is ``γ Σ_s' T V``; E_T[C] as [θ, a_h, g].
+        transition = game.gamma * game.T[pair].transpose(2, 1, 0)
+        self._transition = np.ascontiguousarray(transition.reshape(game.n_states, -1))
+        reward = game.expected_composite_reward[:, pair[0], pair[1], pair[2]]
+        self._reward = np.ascontiguousarray(reward.transpose(0, 2, 1))
+        self._shape = (game.n_hypotheses, game.n_human_actions, len(state))
+        self._human = available.T.astype(float)
+        # ``values @ robot_mean`` is the mean over the robot actions available in each pair's state.
+        same_state = state[:, None] == state[None, :]
+        self._robot_mean = same_state / same_state.sum(axis=0, keepdims=True)
         self._index: dict[bytes, int] = {}
-        self._rows = np.empty((0, game.n_hypotheses, game.n_robot_actions, game.n_states))
+        self._rows = np.zeros((0, game.n_hypotheses, game.n_robot_actions, game.n_states))
 
     def __call__(self, continuations: FloatArray) -> FloatArray:
         """``Σ_{a_h} π_h Q`` as ``[n, θ, a_r, s]`` for every continuation ``V[n, θ, s']`` (C-contiguous)."""
@@ -246,17 +261,24 @@ class _ResponseMemo:
         return self._rows[[index[key] for key in keys]]
 
     def _add(self, keys: dict[bytes, int], continuations: FloatArray) -> None:
-        solution, game = self._solution, self._solution.game
-        Q = (continuations.reshape(-1, game.n_states) @ self._transition).reshape(len(keys), *self._shape)
-        Q *= game.gamma
+        solution = self._solution
+        Q = (continuations.reshape(-1, solution.game.n_states) @ self._transition).reshape(
+            len(keys), *self._shape
+        )
         Q += self._reward
-        expected = _human_response(Q, solution.availability, solution.beta, solution.pedagogic_model)
+        values = Q if solution.pedagogic_model == "conditioned" else Q @ self._robot_mean
+        weights = values - values.max(axis=2, keepdims=True)
+        weights *= solution.beta
+        np.exp(weights, out=weights)
+        weights *= self._human
+        expected = np.einsum("nqhg,nqhg->nqg", weights, Q) / weights.sum(axis=2)
         size = len(self._index)
         if size + len(keys) > len(self._rows):
-            grown = np.empty((2 * (size + len(keys)), *self._rows.shape[1:]))
+            grown = np.zeros((2 * (size + len(keys)), *self._rows.shape[1:]))
             grown[:size] = self._rows[:size]
             self._rows = grown
-        self._rows[size : size + len(keys)] = expected
+        robot, state = self._pairs
+        self._rows[size : size + len(keys), :, robot, state] = expected
         self._index.update({key: size + j for j, key in enumerate(keys)})
 
 
@@ -333,7 +355,8 @@ class PragPedSolution:
         Q = game.expected_composite_reward[:, s] + game.gamma * continuation
         batched = Q.transpose(0, 2, 1)[None, ..., None]  # [n, θ, a_h, a_r, s] with one node and one state
         available = self.availability.at(s)
-        weights, total = _boltzmann_weights(batched, available, self.beta, self.pedagogic_model)
+        values = _human_values(batched, available, self.pedagogic_model)
+        weights, total = _boltzmann_weights(values, available.human, available.human_blocked, self.beta)
         policy = np.broadcast_to(weights / total, batched.shape)
         expected = np.asarray((weights * batched).sum(axis=2) / total[:, :, 0])
         scores, value = _robot_response(expected, belief[None], available.robot_blocked)
@@ -367,7 +390,6 @@ class PragPedSolution:
             V = np.zeros((len(missing), game.n_hypotheses, game.n_states))
             for _ in range(game.horizon - 1, first - 1, -1):
                 _, V = _robot_response(self._human_responses(V), batch, self.availability.robot_blocked)
-                V[:, :, game.terminal] = 0.0
             for i, key in enumerate(missing):
                 self._frozen[key] = V[i]
         return np.array([self._frozen[key] for key in keys])
