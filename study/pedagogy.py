@@ -208,7 +208,12 @@ def literal_likelihood(game: ICPLGame, beta: float, model: str) -> FloatArray:
 
 def belief_key(belief: FloatArray) -> bytes:
     """A hashable key under which equal beliefs meet as one node."""
-    return np.round(belief, BELIEF_KEY_DECIMALS).tobytes()
+    return belief_keys(belief[None])[0]
+
+
+def belief_keys(beliefs: FloatArray) -> list[bytes]:
+    """``belief_key`` of every row of ``beliefs[k, θ]``."""
+    return [row.tobytes() for row in np.round(beliefs, BELIEF_KEY_DECIMALS)]
 
 
 class _ResponseMemo:
@@ -382,7 +387,7 @@ class PragPedSolution:
 
         Every belief not solved before from ``first`` is solved in one batched backward pass.
         """
-        keys = [(first, belief_key(b)) for b in beliefs]
+        keys = [(first, key) for key in belief_keys(beliefs)]
         missing = {key: b for key, b in zip(keys, beliefs, strict=True) if key not in self._frozen}
         if missing:
             game = self.game
