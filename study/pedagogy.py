@@ -164,20 +164,31 @@ def human_policy(
     return np.asarray(np.broadcast_to(weights / total, Q.shape))
 
 
-def _robot_response(
+def _robot_best(
     expected: FloatArray, belief: FloatArray, robot_blocked: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """The robot's scores ``Σ_θ b(θ) Σ_{a_h} π_h Q`` and the value of its best response ``π_r*``.
+) -> tuple[FloatArray, BoolArray]:
+    """The robot's scores ``Σ_θ b(θ) Σ_{a_h} π_h Q`` and its tied best actions ``π_r*``.
 
-    ``expected[n, θ, a_r, s]`` is the human's response ``Σ_{a_h} π_h Q``, ``belief[n, θ]`` each node's
-    belief and ``robot_blocked[a_r, s]`` is ``-inf`` where a robot action is unavailable. The best
-    response is uniform over tied best actions, so the value is a deterministic function of the
-    node. Returns ``scores[n, a_r, s]`` (``-inf`` where unavailable) and ``value[n, θ, s]``.
+    ``expected[n, θ, a_r, s]`` is the human's response ``Σ_{a_h} π_h Q``, ``belief[n, θ]`` each
+    node's belief and ``robot_blocked[a_r, s]`` is ``-inf`` where a robot action is unavailable.
+    Returns ``scores[n, a_r, s]`` (``-inf`` where unavailable) and ``best[n, a_r, s]``, true for
+    the actions within ``TIE_TOLERANCE`` of the best.
     """
-    scores = np.einsum("nq,nqas->nas", belief, expected) + robot_blocked
-    best = scores >= scores.max(axis=1, keepdims=True) - TIE_TOLERANCE
+    n, n_theta = belief.shape
+    scores = np.matmul(belief[:, None, :], expected.reshape(n, n_theta, -1)).reshape(n, *expected.shape[2:])
+    scores += robot_blocked
+    top = scores.max(axis=1, keepdims=True)
+    top -= TIE_TOLERANCE
+    return scores, scores >= top
+
+
+def _robot_value(best: BoolArray, expected: FloatArray) -> FloatArray:
+    """``V[n, θ, s]`` of the robot's best response, uniform over its tied ``best[n, a_r, s]`` actions.
+
+    The uniform tie-break makes the value a deterministic function of the node.
+    """
     weights = best / best.sum(axis=1, keepdims=True)
-    return scores, np.einsum("nas,nqas->nqs", weights, expected)
+    return np.asarray(np.einsum("nas,nqas->nqs", weights, expected))
 
 
 def check_pedagogic_model(model: str) -> None:
@@ -216,20 +227,40 @@ def belief_keys(beliefs: FloatArray) -> list[bytes]:
     return [row.tobytes() for row in np.round(beliefs, BELIEF_KEY_DECIMALS)]
 
 
-class _ResponseMemo:
-    """The human's response ``Σ_{a_h} π_h Q`` to every continuation ``V[θ, s']`` met, keyed by its bytes.
+class _Rows:
+    """A growing stack of equal-shaped arrays, gathered by index."""
 
-    ``Q = E_T[C] + γ Σ_s' T V`` and the human's response to it depend on the continuation alone,
-    not on the step or the robot's belief, so the beliefs, steps and nodes that meet one
-    continuation (most of them, near the end of a round) share its response.
+    def __init__(self, shape: tuple[int, ...]) -> None:
+        self.array = np.zeros((256, *shape))
+        self.size = 0
+
+    def extend(self, count: int) -> FloatArray:
+        """``count`` new rows, zero, for the caller to fill."""
+        if self.size + count > len(self.array):
+            grown = np.zeros((2 * (self.size + count), *self.array.shape[1:]))
+            grown[: self.size] = self.array[: self.size]
+            self.array = grown
+        self.size += count
+        return self.array[self.size - count : self.size]
+
+
+class _ContinuationGraph:
+    """The frozen-belief backup ``V ↦ V'`` as a graph over the continuations ``V[θ, s]`` met in a game.
+
+    Each continuation met gets an id, once per content (its bytes): its values and the human's
+    response to it, ``Σ_{a_h} π_h Q`` with ``Q = E_T[C] + γ Σ_s' T V``. That response depends on
+    the continuation alone, not on the step or the robot's belief; the robot's backup from it
+    depends on the belief only through the robot's tied best actions ``π_r*``. So a backup is an
+    edge ``(id, best actions) ↦ id'``, computed once and then followed by every belief, step and
+    node that meets it again (most of them, near the end of a round): only the robot's scores are
+    computed per belief.
 
     A response is computed only for the pairs ``g = (a_r, s)`` of a robot action available in a
     state that is not terminal, as ``Q[n, θ, a_h, g]``, in which an unavailable human action stands
     in for an available one of its pair (the same ``T`` and ``E_T[C]``, so the same ``Q``: the
     maximum over ``a_h`` is the one over the available actions) and then weighs 0. It is stored as
-    a row ``[θ, a_r, s]`` that is 0 elsewhere: a terminal state then has the value 0 that it must
-    have, and an unavailable robot action, which the robot never takes, a finite one. The rows are
-    one growing array, so that a batch of them is gathered in one indexing.
+    ``[θ, a_r, s]``, 0 elsewhere: a terminal state then has the value 0 that it must have, and an
+    unavailable robot action, which the robot never takes, a finite one.
     """
 
     def __init__(self, solution: PragPedSolution) -> None:
@@ -250,25 +281,55 @@ class _ResponseMemo:
         # ``values @ robot_mean`` is the mean over the robot actions available in each pair's state.
         same_state = state[:, None] == state[None, :]
         self._robot_mean = same_state / same_state.sum(axis=0, keepdims=True)
-        self._index: dict[bytes, int] = {}
-        self._rows = np.zeros((0, game.n_hypotheses, game.n_robot_actions, game.n_states))
+        self._values = _Rows((game.n_hypotheses, game.n_states))
+        self._responses = _Rows((game.n_hypotheses, game.n_robot_actions, game.n_states))
+        self._by_content: dict[bytes, int] = {}
+        self._edges: dict[tuple[int, bytes], int] = {}
+        self.add(np.zeros((1, game.n_hypotheses, game.n_states)))
 
-    def __call__(self, continuations: FloatArray) -> FloatArray:
-        """``Σ_{a_h} π_h Q`` as ``[n, θ, a_r, s]`` for every continuation ``V[n, θ, s']`` (C-contiguous)."""
-        keys = [row.tobytes() for row in continuations]
-        index = self._index
-        new: dict[bytes, int] = {}
-        for i, key in enumerate(keys):
-            if key not in index and key not in new:
-                new[key] = i
+    ZERO = 0
+    """The id of the continuation ``V = 0`` after the round's last step."""
+
+    def values(self, ids: list[int]) -> FloatArray:
+        """``V[n, θ, s]`` of the continuations ``ids``."""
+        return np.asarray(self._values.array.take(ids, axis=0))
+
+    def backup(self, ids: list[int], beliefs: FloatArray) -> list[int]:
+        """The ids of ``V'(s) = Σ_{a_r} π_r*(a_r | s, b) Σ_{a_h} π_h Q`` from each continuation and belief."""
+        expected = self._responses.array.take(ids, axis=0)
+        _, best = _robot_best(expected, beliefs, self._solution.availability.robot_blocked)
+        edges = [(i, row.tobytes()) for i, row in zip(ids, best, strict=True)]
+        new: dict[tuple[int, bytes], int] = {}
+        for n, edge in enumerate(edges):
+            if edge not in self._edges and edge not in new:
+                new[edge] = n
         if new:
-            self._add(new, continuations[list(new.values())])
-        return self._rows[[index[key] for key in keys]]
+            rows = list(new.values())
+            targets = self.add(_robot_value(best[rows], expected[rows]))
+            self._edges.update(zip(new, targets, strict=True))
+        return [self._edges[edge] for edge in edges]
 
-    def _add(self, keys: dict[bytes, int], continuations: FloatArray) -> None:
+    def add(self, values: FloatArray) -> list[int]:
+        """The ids of the continuations ``values[n, θ, s]``, computing the responses to new ones."""
+        keys = [row.tobytes() for row in values]
+        new: dict[bytes, int] = {}
+        for n, key in enumerate(keys):
+            if key not in self._by_content and key not in new:
+                new[key] = n
+        if new:
+            continuations = values[list(new.values())]
+            first = self._values.size
+            self._values.extend(len(new))[...] = continuations
+            robot, state = self._pairs
+            self._responses.extend(len(new))[:, :, robot, state] = self._respond(continuations)
+            self._by_content.update({key: first + j for j, key in enumerate(new)})
+        return [self._by_content[key] for key in keys]
+
+    def _respond(self, continuations: FloatArray) -> FloatArray:
+        """``Σ_{a_h} π_h Q`` as ``[n, θ, g]`` for the continuations ``V[n, θ, s']``."""
         solution = self._solution
         Q = (continuations.reshape(-1, solution.game.n_states) @ self._transition).reshape(
-            len(keys), *self._shape
+            len(continuations), *self._shape
         )
         Q += self._reward
         values = Q if solution.pedagogic_model == "conditioned" else Q @ self._robot_mean
@@ -277,14 +338,7 @@ class _ResponseMemo:
         np.exp(weights, out=weights)
         weights *= self._human
         expected = np.einsum("nqhg,nqhg->nqg", weights, Q) / weights.sum(axis=2)
-        size = len(self._index)
-        if size + len(keys) > len(self._rows):
-            grown = np.zeros((2 * (size + len(keys)), *self._rows.shape[1:]))
-            grown[:size] = self._rows[:size]
-            self._rows = grown
-        robot, state = self._pairs
-        self._rows[size : size + len(keys), :, robot, state] = expected
-        self._index.update({key: size + j for j, key in enumerate(keys)})
+        return np.asarray(expected)
 
 
 @dataclass(frozen=True, eq=False)
@@ -325,8 +379,8 @@ class PragPedSolution:
         return Availability.of(self.game.available_robot.T, self.game.available_human.T)
 
     @cached_property
-    def _human_responses(self) -> _ResponseMemo:
-        return _ResponseMemo(self)
+    def _graph(self) -> _ContinuationGraph:
+        return _ContinuationGraph(self)
 
     def node(self, t: int, s: int, belief: FloatArray) -> PedagogicNode:
         """The solution at step ``t`` of a round, state ``s`` and robot belief ``b``."""
@@ -364,7 +418,8 @@ class PragPedSolution:
         weights, total = _boltzmann_weights(values, available.human, available.human_blocked, self.beta)
         policy = np.broadcast_to(weights / total, batched.shape)
         expected = np.asarray((weights * batched).sum(axis=2) / total[:, :, 0])
-        scores, value = _robot_response(expected, belief[None], available.robot_blocked)
+        scores, best = _robot_best(expected, belief[None], available.robot_blocked)
+        value = _robot_value(best, expected)
         node = PedagogicNode(
             Q=Q,
             policy=policy[0, ..., 0].transpose(0, 2, 1),
@@ -390,13 +445,12 @@ class PragPedSolution:
         keys = [(first, key) for key in belief_keys(beliefs)]
         missing = {key: b for key, b in zip(keys, beliefs, strict=True) if key not in self._frozen}
         if missing:
-            game = self.game
             batch = np.array(list(missing.values()))
-            V = np.zeros((len(missing), game.n_hypotheses, game.n_states))
-            for _ in range(game.horizon - 1, first - 1, -1):
-                _, V = _robot_response(self._human_responses(V), batch, self.availability.robot_blocked)
-            for i, key in enumerate(missing):
-                self._frozen[key] = V[i]
+            ids = [_ContinuationGraph.ZERO] * len(missing)
+            for _ in range(self.game.horizon - 1, first - 1, -1):
+                ids = self._graph.backup(ids, batch)
+            for key, value in zip(missing, self._graph.values(ids), strict=True):
+                self._frozen[key] = value
         return np.array([self._frozen[key] for key in keys])
 
     def update_log_belief(
