@@ -38,15 +38,16 @@ Readings of the open points (see ``docs/science.md``):
   vectorised over states. ``lookahead=None`` is exact; ``benchmarks/pragped_lookahead.py`` measures
   what a finite lookahead changes.
 
-How it is computed. The batched arrays are laid out ``[n, θ, a_h, a_r, s]``, ``n`` indexing nodes
-(or steps), so that each node's block is contiguous and every sum and maximum over actions and
-hypotheses runs over whole rows of states. The backup splits in two: the human's response
+How it is computed. A node's arrays are laid out ``[n, θ, a_h, a_r, s]`` (``n`` indexing nodes,
+``s`` the states), so that every sum and maximum over actions and hypotheses runs over whole rows.
+The frozen-belief backup of the rest of a round splits in two: the human's response
 ``Σ_{a_h} π_h Q`` to a continuation ``V(s', ·)`` does not depend on the robot's belief (the belief
-reaches it only through ``V``), while the robot's best response and the node's value do. Beliefs
-whose rest of the round has the same values, and the nodes of later steps that meet them again,
-share one human response (``_ResponseMemo``), so most steps of a batched backward pass are only
-the robot's half. The availability masks enter as additive ``0`` / ``-inf`` arrays, so that no
-reduction needs a ``where``.
+reaches it only through ``V``), and the robot's backup from it depends on the belief only through
+its tied best actions. ``_ContinuationGraph`` computes each response once per continuation met and
+each backup once per (continuation, best actions), so a batched backward pass computes the
+robot's scores per belief and little else once a game has met its continuations. Availability
+enters as additive ``0`` / ``-inf`` arrays and ``0`` / ``1`` weights, so that no reduction needs a
+``where`` and no ``-inf`` reaches ``exp``.
 """
 
 from __future__ import annotations
@@ -231,7 +232,7 @@ class _Rows:
     """A growing stack of equal-shaped arrays, gathered by index."""
 
     def __init__(self, shape: tuple[int, ...]) -> None:
-        self.array = np.zeros((256, *shape))
+        self.array = np.zeros((32, *shape))
         self.size = 0
 
     def extend(self, count: int) -> FloatArray:
@@ -263,6 +264,9 @@ class _ContinuationGraph:
     unavailable robot action, which the robot never takes, a finite one.
     """
 
+    ZERO = 0
+    """The id of the continuation ``V = 0`` after the round's last step."""
+
     def __init__(self, solution: PragPedSolution) -> None:
         game = solution.game
         self._solution = solution
@@ -286,9 +290,6 @@ class _ContinuationGraph:
         self._by_content: dict[bytes, int] = {}
         self._edges: dict[tuple[int, bytes], int] = {}
         self.add(np.zeros((1, game.n_hypotheses, game.n_states)))
-
-    ZERO = 0
-    """The id of the continuation ``V = 0`` after the round's last step."""
 
     def values(self, ids: list[int]) -> FloatArray:
         """``V[n, θ, s]`` of the continuations ``ids``."""
