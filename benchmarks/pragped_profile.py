@@ -5,9 +5,9 @@ the pilot study's layout, 3 rounds, as ``benchmarks/robot_speed.py`` does (same 
 seeds), and reports the CPU time of ``decide`` by the decision's place in the game: the first
 decision of the game (the root of a fresh ``PragPedSolution``, every cache empty), the first
 decisions of the later rounds, and the rest; then the functions that take the decisions' time
-under cProfile (which inflates short calls; read it for the shares, not the times). With
+under cProfile, in games of their own (it inflates short calls: read it for the shares, not the times). With
 ``--baseline TREE`` the same runs with the ``study`` package of another checkout, in a process of
-its own, the two alternating. One BLAS thread. Writes ``benchmarks/results/pragped_profile.md``.
+its own, one after the other. One BLAS thread. Writes ``benchmarks/results/pragped_profile.md``.
 
 Run: ``.venv/bin/python benchmarks/pragped_profile.py [GAMES] [--baseline TREE]``
 """
@@ -70,10 +70,11 @@ def play(games: int, profile: cProfile.Profile | None) -> dict[str, Any]:
         robot = make_robot("pragped", game, seed=i, interaction_rounds=ROUNDS, **parameters)
         if profile is not None and i:
             profile.enable()
+        timed = robot if profile is not None else TimedRobot(robot, latencies, these)
         result = interact(
             game,
             theta,
-            TimedRobot(robot, latencies, these),
+            timed,
             human,
             rounds=ROUNDS,
             rng=np.random.default_rng(i),
