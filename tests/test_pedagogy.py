@@ -95,6 +95,21 @@ def test_a_lookahead_of_k_follows_the_belief_k_levels_down_the_naive_tree(lookah
         assert not np.allclose(expected[2], shallower[2], atol=1e-9)
 
 
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("lookahead", [None, 1])
+def test_a_sharp_pedagogic_human_matches_the_naive_tree_where_unshifted_exponents_overflow(lookahead, model):
+    # β = 60 on the dishwasher's rewards puts β Q in the hundreds: exp overflows (or every weight
+    # of a row underflows to 0) unless each row of the Boltzmann rule is shifted by its own maximum.
+    game = dataclasses.replace(dishwasher_game(), horizon=3)
+    s, belief = game.initial_state, [0.3, 0.7]
+    depth = game.horizon if lookahead is None else lookahead
+    node = PragPedSolution(game, beta=60.0, lookahead=lookahead, pedagogic_model=model).node(
+        0, s, np.array(belief)
+    )
+    assert np.isfinite(node.Q).all() and np.isfinite(node.policy).all()
+    assert_node_matches(node, naive.pedagogic_node(game, 60.0, 0, s, belief, model, depth=depth), game, s)
+
+
 def test_a_lookahead_as_long_as_the_round_is_the_exact_solution():
     game = dataclasses.replace(dishwasher_game(), horizon=4)
     exact = PragPedSolution(game, lookahead=None).node(0, game.initial_state, np.array([0.5, 0.5]))
