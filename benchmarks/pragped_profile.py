@@ -34,14 +34,11 @@ from typing import Any
 import numpy as np
 
 import study
-from study.domains.decluttering import PRESETS, declutter_game, sample_configuration
-from study.experiments import get_experiment, robot_parameters, settings_for, shared_parameters
 from study.interaction import interact
-from study.robots.registry import make_human, make_robot
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from robot_speed import TimedRobot, user_study_layout
+from robot_speed import TimedRobot, benchmark_games, user_study_layout
 
 OUT = ROOT / "benchmarks" / "results" / "pragped_profile.md"
 ROUNDS = 3
@@ -49,25 +46,15 @@ ROUNDS = 3
 
 def play(games: int, profile: cProfile.Profile | None) -> dict[str, Any]:
     """CPU ms of every decision with its place (round, step) and the ms per game."""
-    preset, counts = PRESETS["paper"], user_study_layout()
-    settings = settings_for(
-        get_experiment("figure3"), robots=("pragped",), humans=("optimistic",), counts=counts
-    )
-    rng = np.random.default_rng(2024)
     places: list[tuple[int, int]] = []
     cpu: list[float] = []
     game_ms: list[float] = []
-    for i in range(games + 1):
-        config = sample_configuration(rng, preset, counts)
-        game = declutter_game(config, preset=preset)
-        theta = config.true_hypothesis
-        human = make_human("optimistic", game, theta, beta=1.0, may_noop=preset.humans_may_noop)
+    for played in benchmark_games("pragped", user_study_layout(), ROUNDS, games):
+        i, game, theta, human = played.index, played.game, played.theta, played.human
         latencies: list[float] = []
         these: list[float] = []
         started = time.process_time()
-        shared = shared_parameters(game, settings, preset.robot_beta)
-        parameters = robot_parameters("pragped", settings, 0.9, preset.robot_beta, shared)
-        robot = make_robot("pragped", game, seed=i, interaction_rounds=ROUNDS, **parameters)
+        robot = played.build()
         if profile is not None and i:
             profile.enable()
         timed = robot if profile is not None else TimedRobot(robot, latencies, these)

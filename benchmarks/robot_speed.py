@@ -39,6 +39,7 @@ import subprocess
 import sys
 import time
 import tomllib
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
@@ -94,28 +95,54 @@ def user_study_layout() -> tuple[int, ...]:
     return tuple(task["layout"])
 
 
-def measure(
+@dataclasses.dataclass(frozen=True)
+class BenchmarkGame:
+    """Game ``index`` of a benchmark: the game, the human's θ, the β = 1 optimistic human, and
+    ``build``, which builds the robot (with what it shares in a simulation), to be timed."""
+
+    index: int
+    game: Any
+    theta: int
+    human: Any
+    build: Callable[[], Any]
+
+
+def benchmark_games(
     robot_name: str, counts: tuple[int, ...], rounds: int, games: int, **extra: Any
-) -> dict[str, float]:
+) -> Iterator[BenchmarkGame]:
+    """A warm-up game and ``games`` more, each a fresh decluttering configuration of ``counts``
+    (the ``paper`` preset, seed 2024), with the robot's parameters as ``figure3`` gives them."""
     preset = PRESETS["paper"]
     settings = settings_for(
         get_experiment("figure3"), robots=(robot_name,), humans=("optimistic",), counts=counts
     )
     rng = np.random.default_rng(2024)
-    game_seconds: list[float] = []
-    latencies: list[float] = []
-    cpu: list[float] = []
     for i in range(games + 1):
         config = sample_configuration(rng, preset, counts)
         game = declutter_game(config, preset=preset)
         theta = config.true_hypothesis
         human = make_human("optimistic", game, theta, beta=1.0, may_noop=preset.humans_may_noop)
+
+        def build(game: Any = game, i: int = i) -> Any:
+            shared = shared_parameters(game, settings, preset.robot_beta)
+            parameters = {**robot_parameters(robot_name, settings, 0.9, preset.robot_beta, shared), **extra}
+            return make_robot(robot_name, game, seed=i, interaction_rounds=rounds, **parameters)
+
+        yield BenchmarkGame(i, game, theta, human, build)
+
+
+def measure(
+    robot_name: str, counts: tuple[int, ...], rounds: int, games: int, **extra: Any
+) -> dict[str, float]:
+    game_seconds: list[float] = []
+    latencies: list[float] = []
+    cpu: list[float] = []
+    for played in benchmark_games(robot_name, counts, rounds, games, **extra):
+        i, game, theta, human = played.index, played.game, played.theta, played.human
         these: list[float] = []
         these_cpu: list[float] = []
         started = time.perf_counter()
-        shared = shared_parameters(game, settings, preset.robot_beta)
-        parameters = {**robot_parameters(robot_name, settings, 0.9, preset.robot_beta, shared), **extra}
-        robot = make_robot(robot_name, game, seed=i, interaction_rounds=rounds, **parameters)
+        robot = played.build()
         interact(
             game,
             theta,
