@@ -130,16 +130,19 @@ def robot_marginal(Q: FloatArray, available_robot: np.ndarray) -> FloatArray:
 
 
 def _boltzmann_weights(
-    values: FloatArray, human: FloatArray, human_blocked: FloatArray, beta: float
+    values: FloatArray, human: FloatArray, human_blocked: FloatArray | None, beta: float
 ) -> tuple[FloatArray, FloatArray]:
     """``exp(β (values − max))`` over the human's actions (axis 2), and its sum over them.
 
     ``human`` is ``1.0`` where a human action is available and ``0.0`` where not, ``human_blocked``
     ``0`` and ``-inf``; both broadcast against ``values``, which must be finite everywhere (as it is
     when built from a game's finite arrays). An unavailable action weighs 0: its exponent is set to
-    0 first, since exp of ``-inf`` would leave numpy's vector loop.
+    0 first, since exp of ``-inf`` would leave numpy's vector loop. ``human_blocked`` is ``None``
+    when the unavailable actions' values already stand in for available ones (the maximum over
+    every action is then the maximum over the available ones).
     """
-    weights = values - (values + human_blocked).max(axis=2, keepdims=True)
+    top = values if human_blocked is None else values + human_blocked
+    weights = values - top.max(axis=2, keepdims=True)
     weights *= beta * human
     np.exp(weights, out=weights)
     weights *= human
@@ -334,12 +337,8 @@ class _ContinuationGraph:
         )
         Q += self._reward
         values = Q if solution.pedagogic_model == "conditioned" else Q @ self._robot_mean
-        weights = values - values.max(axis=2, keepdims=True)
-        weights *= solution.beta
-        np.exp(weights, out=weights)
-        weights *= self._human
-        expected = np.einsum("nqhg,nqhg->nqg", weights, Q) / weights.sum(axis=2)
-        return np.asarray(expected)
+        weights, total = _boltzmann_weights(values, self._human, None, solution.beta)
+        return np.asarray(np.einsum("nqhg,nqhg->nqg", weights, Q) / total[:, :, 0])
 
 
 @dataclass(frozen=True, eq=False)
